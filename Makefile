@@ -1,0 +1,78 @@
+# rsmc — see README.md. Outputs go under build/ (or $(BUILD)).
+BUILD   ?= build
+CC      ?= cc
+WERROR  ?= 0
+SAN     ?=
+OPT     ?= -O2
+
+PKGS    := glslang SPIRV-Tools assimp OpenEXR libpng libcjson inih libxxhash egl opengl
+WARN    := -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wformat=2 \
+           -Wno-unused-parameter -Wno-missing-field-initializers
+ifeq ($(WERROR),1)
+WARN    += -Werror
+endif
+CPPFLAGS := -D_DEFAULT_SOURCE -D_POSIX_C_SOURCE=200809L -I. -Isrc -Igen -Iruntime \
+            -I/usr/include/stb -I/usr/include/OpenEXR
+CFLAGS  := -std=c11 $(OPT) -g $(WARN) $(SAN) -pthread
+LDLIBS  := -lSPIRV -lglslang-default-resource-limits -lglslang -lMachineIndependent \
+           -lOSDependent -lGenericCodeGen -lOGLCompiler -lSPIRV-Tools-opt -lSPIRV-Tools \
+           -lassimp -lOpenEXRCore-3_1 -lpng16 -lcjson -linih -lxxhash \
+           -lEGL -lOpenGL -ldl -lm -lpthread -lstdc++
+TEST_LDLIBS := -lcmocka
+
+LIB_SRC := $(sort $(wildcard src/*.c gen/*.c runtime/*.c))
+LIB_SRC := $(filter-out src/main.c,$(LIB_SRC))
+LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
+TEST_SRC := $(sort $(wildcard tests/test_*.c))
+TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+
+.PHONY: all deps demo test asan bench fuzz format-check clean tests
+all: deps $(BUILD)/rsmc
+
+deps:
+	@bash scripts/deps.sh
+
+$(BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
+
+$(BUILD)/librsmc.a: $(LIB_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BUILD)/rsmc: $(BUILD)/obj/src/main.o $(BUILD)/librsmc.a
+	$(CC) $(CFLAGS) $^ -o $@ $(LDLIBS)
+
+$(BUILD)/tests/%: tests/%.c $(BUILD)/librsmc.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $< -o $@ $(BUILD)/librsmc.a $(LDLIBS) $(TEST_LDLIBS)
+
+tests: $(BUILD)/rsmc $(TEST_BIN)
+
+test: deps tests
+	@BUILD=$(BUILD) bash tests/run_tests.sh
+
+asan:
+	@bash scripts/deps.sh
+	$(MAKE) BUILD=build-asan OPT=-O1 SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" test-asan-run
+
+test-asan-run: tests
+	@BUILD=$(BUILD) RSMC_ASAN=1 \
+	 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
+	 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
+	 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	 bash tests/run_tests.sh
+
+demo: all
+	@bash scripts/demo.sh $(BUILD)
+
+bench: all
+	@bash scripts/bench.sh $(BUILD)
+
+format-check:
+	clang-format --dry-run --Werror $(wildcard src/*.[ch] gen/*.[ch] runtime/*.[ch] tests/*.c)
+
+clean:
+	rm -rf $(BUILD) build-asan
+
+-include $(LIB_OBJ:.o=.d) $(BUILD)/obj/src/main.d

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs the Debian packages rsmc needs; a quick no-op when all are present.
+set -euo pipefail
+PKGS="build-essential pkg-config clang libclang-rt-14-dev \
+ glslang-dev glslang-tools spirv-tools \
+ libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri \
+ libvulkan-dev vulkan-tools mesa-vulkan-drivers vulkan-validationlayers \
+ libassimp-dev libopenexr-dev libpng-dev libstb-dev libcjson-dev \
+ libinih-dev libxxhash-dev libcmocka-dev libmeshoptimizer-dev"
+missing=""
+for p in $PKGS; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+        missing="$missing $p"
+    fi
+done
+[ -z "$missing" ] && exit 0
+if [ "$(id -u)" != 0 ]; then
+    echo "rsmc: missing Debian packages:$missing (run scripts/deps.sh as root)" >&2
+    exit 2
+fi
+echo "rsmc: installing:$missing" >&2
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq >/dev/null
+apt-get install -y -qq --no-install-recommends $missing >/dev/null

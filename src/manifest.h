@@ -1,0 +1,92 @@
+/* manifest.h — the generator's manifest.json, read back (by run, diff, ref).
+ * The writer lives in gen/ (gen_manifest.c) and the reader here; both follow
+ * docs/manifest.md. rt_manifest_load() parses, checks generator version and
+ * every shader file's hash, and loads the shader code the runtime needs. */
+#ifndef RSMC_MANIFEST_H
+#define RSMC_MANIFEST_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "bake.h"
+#include "variant.h"
+
+#define RT_MAX_PASSES 8
+#define RT_MAX_ATTACHMENTS 8
+#define RT_MAX_INPUTS 16
+
+typedef enum {
+    RT_FMT_RGBA32F = 0,
+    RT_FMT_RGBA16F,
+    RT_FMT_R32F,
+    RT_FMT_R16F,
+    RT_FMT_D32F,
+    RT_FMT_COUNT
+} rt_format;
+
+/* "rgba32f" "rgba16f" "r32f" "r16f" "d32f" */
+const char *rt_format_name(rt_format f);
+int rt_format_from_name(const char *s, rt_format *out);
+int rt_format_channels(rt_format f);   /* 4 or 1 */
+int rt_format_is_depth(rt_format f);
+int rt_format_bytes(rt_format f);      /* bytes per texel */
+
+typedef enum { RT_DRAW_SCENE_LIGHT = 0, RT_DRAW_SCENE_CAMERA, RT_DRAW_FULLSCREEN } rt_draw_kind;
+typedef enum { RT_SIZE_SCREEN = 0, RT_SIZE_RSM } rt_size_kind;
+
+typedef struct rt_attachment_desc {
+    char name[32];   /* "position" ... ; depth attachments are named "depth" */
+    rt_format format;
+    float clear[4];  /* colour clear value, or clear[0] = depth clear */
+} rt_attachment_desc;
+
+typedef struct rt_input_desc {
+    int binding;     /* >= RS_BINDING_FIRST_INPUT */
+    int pass;        /* index of an earlier pass */
+    int attachment;  /* index into that pass's outputs */
+    char sampler[64];/* GLSL sampler name (for GLSL 4.10 without binding qualifiers) */
+} rt_input_desc;
+
+typedef struct rt_stage_code {
+    char *glsl;          /* GLSL 4.50 core source, NUL-terminated */
+    uint32_t *spv_vk;    /* SPIR-V for Vulkan 1.1 */
+    size_t spv_vk_words;
+    uint32_t *spv_gl;    /* SPIR-V for OpenGL (GL_ARB_gl_spirv) */
+    size_t spv_gl_words;
+} rt_stage_code;
+
+typedef struct rt_pass_desc {
+    char name[32];       /* "rsm" "gbuffer" "ssao" "blur" "lighting" */
+    rt_draw_kind draw;
+    rt_size_kind size;
+    int uses_material;   /* bindings 1 and 2 (scene passes) */
+    int uses_params;     /* binding 3 (dynamic mode) */
+    int n_outputs;
+    rt_attachment_desc outputs[RT_MAX_ATTACHMENTS]; /* colour first, depth (if any) last */
+    int n_inputs;
+    rt_input_desc inputs[RT_MAX_INPUTS];
+    rt_stage_code vert, frag;
+} rt_pass_desc;
+
+typedef struct rt_manifest {
+    char dir[1024];
+    char generator_version[32];
+    char variant_key[32];       /* 16 hex digits */
+    int dynamic;                /* --mode dynamic */
+    rs_variant params;          /* every resolved parameter */
+    rs_bake sets;               /* the baked constants (for the CPU reference) */
+    int n_passes;
+    rt_pass_desc passes[RT_MAX_PASSES];
+    void *params_blob;          /* dynamic mode: bytes of the Params buffer (binding 3); else NULL */
+    size_t params_blob_size;
+} rt_manifest;
+
+/* Loads DIR/manifest.json. Errors: missing/unparsable manifest, other
+ * generator version, shader file missing or its hash differs ("tampered"). */
+int rt_manifest_load(const char *dir, rt_manifest *m);
+void rt_manifest_free(rt_manifest *m);
+/* Index of the pass named NAME, or -1; index of its attachment, or -1. */
+int rt_manifest_pass(const rt_manifest *m, const char *name);
+int rt_manifest_attachment(const rt_pass_desc *p, const char *name);
+
+#endif

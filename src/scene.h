@@ -1,0 +1,82 @@
+/* scene.h — a scene: one model (assimp) plus camera, light and render
+ * settings from a scene INI (SPEC §6), everything left out framed from the
+ * bounding box. rs_scene_load() returns a scene that owns all its arrays;
+ * rs_scene_free() releases all of it. */
+#ifndef RSMC_SCENE_H
+#define RSMC_SCENE_H
+
+#include <stdint.h>
+
+typedef struct rs_vertex {
+    float pos[3];    /* world space, +y up (after up = z rotation and scale) */
+    float normal[3]; /* unit; smooth normals generated where the model has none */
+    float uv[2];     /* OpenGL convention: v = 0 at the bottom of the image */
+} rs_vertex;
+
+typedef struct rs_material {
+    char name[128];
+    float kd[3], ks[3], ke[3]; /* linear */
+    float ns;                  /* shininess */
+    int texture;               /* index into textures, -1 = none */
+} rs_material;
+
+/* A contiguous index range drawn with one material. */
+typedef struct rs_draw {
+    uint32_t first_index, index_count;
+    int material;
+} rs_draw;
+
+/* RGBA8 sRGB-encoded texture with its full mip chain made on the CPU
+ * (box filter in linear light), level 0 first. Rows bottom-up (row 0 is v = 0),
+ * as glTexImage2D expects; Vulkan uploads the same bytes. */
+typedef struct rs_texture {
+    char path[1024];
+    int levels;
+    int w[16], h[16];
+    uint8_t *pixels[16];
+} rs_texture;
+
+typedef struct rs_scene {
+    char path[1024];       /* the INI or model path given */
+    char model_path[1024]; /* the model file actually loaded */
+    rs_vertex *verts;
+    uint32_t n_verts;
+    uint32_t *indices;
+    uint32_t n_indices;    /* triangles = n_indices / 3 */
+    rs_draw *draws;        /* sorted by material */
+    int n_draws;
+    rs_material *mats;
+    int n_mats;
+    rs_texture *texs;
+    int n_texs;
+
+    float bmin[3], bmax[3]; /* bounding box of the drawn (not hidden) geometry */
+    float center[3], radius; /* bounding sphere: box centre, half diagonal */
+
+    /* [camera] */
+    float eye[3], target[3], up[3];
+    float fov, znear, zfar;
+    /* [light] */
+    float light_dir[3];    /* normalized: the way light travels */
+    float light_color[3];  /* E_L */
+    float ambient;         /* scale of lighting.ambient, default 1 */
+    int light_has_extents; /* [light] width/depth given */
+    float light_width;     /* W (world units); default 2 * radius */
+    float light_depth;     /* D = far - near; default 2 * radius */
+    float light_center[3]; /* c; default the sphere centre */
+    /* [render] */
+    float background[3];
+    int width, height;     /* default 512 x 512 */
+} rs_scene;
+
+/* Loads a scene INI (.ini) or a bare model (.obj .ply .gltf .glb ...).
+ * Errors (one line, "FILE:LINE: key=value: reason" or "MODEL: reason"):
+ * missing file, unknown section/key, bad number, model without triangles. */
+int rs_scene_load(const char *path, rs_scene *out);
+void rs_scene_free(rs_scene *s);
+
+/* Light matrices (SPEC §2): eye at c - d * D/2, looking along d, width W,
+ * depth range [0, D] -> [0,1]. Writes light view_proj. */
+void rs_scene_light_matrix(const rs_scene *s, float out[16]);
+
+#endif

@@ -1,0 +1,525 @@
+/* util.c — see util.h. */
+#include "util.h"
+
+#include <assert.h>
+#include <errno.h>
+#include <ftw.h>
+#include <math.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+#include <xxhash.h>
+
+static int g_errors;
+
+void rs_error(const char *fmt, ...)
+{
+    if (g_errors++ > 0)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("rsmc: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+}
+
+void rs_error_reset(void) { g_errors = 0; }
+int rs_error_count(void) { return g_errors; }
+
+void rs_warn(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("rsmc: warning: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+}
+
+void rs_log(const char *fmt, ...)
+{
+    if (!getenv("RSMC_VERBOSE"))
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("rsmc: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+}
+
+static void *oom(size_t n)
+{
+    fprintf(stderr, "rsmc: out of memory (%zu bytes)\n", n);
+    abort();
+}
+
+void *rs_malloc(size_t n)
+{
+    void *p = malloc(n ? n : 1);
+    return p ? p : oom(n);
+}
+
+void *rs_calloc(size_t n, size_t size)
+{
+    void *p = calloc(n ? n : 1, size ? size : 1);
+    return p ? p : oom(n * size);
+}
+
+void *rs_realloc(void *p, size_t n)
+{
+    void *q = realloc(p, n ? n : 1);
+    return q ? q : oom(n);
+}
+
+char *rs_strdup(const char *s)
+{
+    size_t n = strlen(s) + 1;
+    char *d = rs_malloc(n);
+    memcpy(d, s, n);
+    return d;
+}
+
+char *rs_sprintf(const char *fmt, ...)
+{
+    va_list ap, ap2;
+    va_start(ap, fmt);
+    va_copy(ap2, ap);
+    int n = vsnprintf(NULL, 0, fmt, ap);
+    va_end(ap);
+    char *s = rs_malloc((size_t)n + 1);
+    vsnprintf(s, (size_t)n + 1, fmt, ap2);
+    va_end(ap2);
+    return s;
+}
+
+char *rs_read_file_quiet(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    struct stat st;
+    if (fstat(fileno(f), &st) != 0 || S_ISDIR(st.st_mode)) {
+        fclose(f);
+        errno = EISDIR;
+        return NULL;
+    }
+    size_t cap = st.st_size > 0 ? (size_t)st.st_size + 1 : 4096, n = 0;
+    char *buf = rs_malloc(cap);
+    for (;;) {
+        if (n + 1 >= cap) {
+            cap *= 2;
+            buf = rs_realloc(buf, cap);
+        }
+        size_t got = fread(buf + n, 1, cap - n - 1, f);
+        n += got;
+        if (got == 0)
+            break;
+    }
+    int bad = ferror(f);
+    fclose(f);
+    if (bad) {
+        free(buf);
+        errno = EIO;
+        return NULL;
+    }
+    buf[n] = 0;
+    if (len)
+        *len = n;
+    return buf;
+}
+
+char *rs_read_file(const char *path, size_t *len)
+{
+    char *s = rs_read_file_quiet(path, len);
+    if (!s)
+        rs_error("%s: cannot read: %s", path, strerror(errno));
+    return s;
+}
+
+int rs_write_file_atomic(const char *path, const void *data, size_t len)
+{
+    char *tmp = rs_sprintf("%s.tmp-%ld", path, (long)getpid());
+    FILE *f = fopen(tmp, "wb");
+    if (!f) {
+        rs_error("%s: cannot write: %s", path, strerror(errno));
+        free(tmp);
+        return RS_ERR;
+    }
+    int ok = fwrite(data, 1, len, f) == len;
+    ok &= fflush(f) == 0;
+    ok &= fclose(f) == 0;
+    if (!ok || rename(tmp, path) != 0) {
+        rs_error("%s: cannot write: %s", path, strerror(errno));
+        unlink(tmp);
+        free(tmp);
+        return RS_ERR;
+    }
+    free(tmp);
+    return RS_OK;
+}
+
+int rs_mkdir_p(const char *path)
+{
+    char *p = rs_strdup(path);
+    for (char *s = p + 1; *s; s++) {
+        if (*s != '/')
+            continue;
+        *s = 0;
+        if (mkdir(p, 0777) != 0 && errno != EEXIST) {
+            rs_error("%s: cannot create folder: %s", p, strerror(errno));
+            free(p);
+            return RS_ERR;
+        }
+        *s = '/';
+    }
+    if (mkdir(p, 0777) != 0 && errno != EEXIST) {
+        rs_error("%s: cannot create folder: %s", p, strerror(errno));
+        free(p);
+        return RS_ERR;
+    }
+    free(p);
+    if (!rs_is_dir(path)) {
+        rs_error("%s: cannot create folder: not a directory", path);
+        return RS_ERR;
+    }
+    return RS_OK;
+}
+
+static int rm_cb(const char *p, const struct stat *sb, int flag, struct FTW *ftw)
+{
+    (void)sb;
+    (void)flag;
+    (void)ftw;
+    return remove(p);
+}
+
+int rs_remove_tree(const char *path)
+{
+    struct stat st;
+    if (lstat(path, &st) != 0)
+        return 0;
+    nftw(path, rm_cb, 16, FTW_DEPTH | FTW_PHYS);
+    return lstat(path, &st) == 0 ? -1 : 0;
+}
+
+int rs_file_exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0;
+}
+
+int rs_is_dir(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
+}
+
+char *rs_path_join(const char *a, const char *b)
+{
+    if (!a || !*a || b[0] == '/')
+        return rs_strdup(b);
+    size_t n = strlen(a);
+    return rs_sprintf("%s%s%s", a, a[n - 1] == '/' ? "" : "/", b);
+}
+
+char *rs_dirname(const char *path)
+{
+    const char *s = strrchr(path, '/');
+    if (!s)
+        return rs_strdup(".");
+    if (s == path)
+        return rs_strdup("/");
+    char *d = rs_malloc((size_t)(s - path) + 1);
+    memcpy(d, path, (size_t)(s - path));
+    d[s - path] = 0;
+    return d;
+}
+
+const char *rs_basename(const char *path)
+{
+    const char *s = strrchr(path, '/');
+    return s ? s + 1 : path;
+}
+
+void rs_extension(const char *path, char *buf, size_t cap)
+{
+    const char *b = rs_basename(path), *d = strrchr(b, '.');
+    size_t i = 0;
+    if (d)
+        for (d++; *d && i + 1 < cap; d++)
+            buf[i++] = (char)((*d >= 'A' && *d <= 'Z') ? *d + 32 : *d);
+    buf[i] = 0;
+}
+
+/* ---- staged output folders ---------------------------------------------- */
+
+static volatile sig_atomic_t g_stage_active;
+static char g_stage_tmp[4096];
+
+static void stage_signal(int sig)
+{
+    if (g_stage_active)
+        rs_remove_tree(g_stage_tmp);
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+int rs_stage_begin(rs_stage *st, const char *final_dir)
+{
+    st->final_dir = rs_strdup(final_dir);
+    size_t n = strlen(st->final_dir);
+    while (n > 1 && st->final_dir[n - 1] == '/')
+        st->final_dir[--n] = 0;
+    st->tmp_dir = rs_sprintf("%s.tmp-%ld", st->final_dir, (long)getpid());
+    char *parent = rs_dirname(st->final_dir);
+    if (rs_mkdir_p(parent) != RS_OK) {
+        free(parent);
+        free(st->final_dir);
+        free(st->tmp_dir);
+        st->final_dir = st->tmp_dir = NULL;
+        return RS_ERR;
+    }
+    free(parent);
+    rs_remove_tree(st->tmp_dir);
+    if (rs_mkdir_p(st->tmp_dir) != RS_OK) {
+        free(st->final_dir);
+        free(st->tmp_dir);
+        st->final_dir = st->tmp_dir = NULL;
+        return RS_ERR;
+    }
+    snprintf(g_stage_tmp, sizeof g_stage_tmp, "%s", st->tmp_dir);
+    g_stage_active = 1;
+    signal(SIGINT, stage_signal);
+    signal(SIGTERM, stage_signal);
+    return RS_OK;
+}
+
+static void stage_release(rs_stage *st)
+{
+    g_stage_active = 0;
+    signal(SIGINT, SIG_DFL);
+    signal(SIGTERM, SIG_DFL);
+    free(st->final_dir);
+    free(st->tmp_dir);
+    st->final_dir = st->tmp_dir = NULL;
+}
+
+int rs_stage_commit(rs_stage *st)
+{
+    char *old = NULL;
+    int rc = RS_OK;
+    if (rs_file_exists(st->final_dir)) {
+        old = rs_sprintf("%s.old-%ld", st->final_dir, (long)getpid());
+        rs_remove_tree(old);
+        if (rename(st->final_dir, old) != 0) {
+            rs_error("%s: cannot replace: %s", st->final_dir, strerror(errno));
+            rc = RS_ERR;
+        }
+    }
+    if (rc == RS_OK && rename(st->tmp_dir, st->final_dir) != 0) {
+        rs_error("%s: cannot write: %s", st->final_dir, strerror(errno));
+        if (old)
+            rename(old, st->final_dir);
+        rc = RS_ERR;
+    }
+    if (rc != RS_OK)
+        rs_remove_tree(st->tmp_dir);
+    if (old) {
+        rs_remove_tree(old);
+        free(old);
+    }
+    stage_release(st);
+    return rc;
+}
+
+void rs_stage_abort(rs_stage *st)
+{
+    if (st->tmp_dir)
+        rs_remove_tree(st->tmp_dir);
+    stage_release(st);
+}
+
+/* ---- hashing ------------------------------------------------------------- */
+
+uint64_t rs_hash64(const void *data, size_t len, uint64_t seed)
+{
+    return XXH3_64bits_withSeed(data, len, seed);
+}
+
+void rs_hex64(uint64_t h, char out[17]) { snprintf(out, 17, "%016llx", (unsigned long long)h); }
+
+struct rs_hasher {
+    XXH3_state_t *st;
+};
+
+rs_hasher *rs_hasher_create(void)
+{
+    rs_hasher *h = rs_malloc(sizeof *h);
+    h->st = XXH3_createState();
+    if (!h->st)
+        oom(sizeof(XXH3_state_t));
+    XXH3_64bits_reset(h->st);
+    return h;
+}
+
+void rs_hasher_update(rs_hasher *h, const void *data, size_t len) { XXH3_64bits_update(h->st, data, len); }
+uint64_t rs_hasher_digest(const rs_hasher *h) { return XXH3_64bits_digest(h->st); }
+
+void rs_hasher_destroy(rs_hasher *h)
+{
+    if (!h)
+        return;
+    XXH3_freeState(h->st);
+    free(h);
+}
+
+double rs_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* ---- half floats ----------------------------------------------------------- */
+
+float rs_half_to_float(uint16_t h)
+{
+    uint32_t sign = (uint32_t)(h >> 15) << 31, exp = (h >> 10) & 31, man = h & 1023, bits;
+    if (exp == 0) {
+        if (man == 0) {
+            bits = sign;
+        } else {
+            float f = ldexpf((float)man, -24);
+            return sign ? -f : f;
+        }
+    } else if (exp == 31) {
+        bits = sign | 0x7f800000u | (man << 13);
+    } else {
+        bits = sign | ((exp + 112) << 23) | (man << 13);
+    }
+    float f;
+    memcpy(&f, &bits, 4);
+    return f;
+}
+
+uint16_t rs_float_to_half(float f)
+{
+    uint32_t x;
+    memcpy(&x, &f, 4);
+    uint32_t sign = (x >> 16) & 0x8000u;
+    uint32_t ax = x & 0x7fffffffu;
+    if (ax >= 0x7f800000u)
+        return (uint16_t)(sign | 0x7c00u | (ax > 0x7f800000u ? 0x200u : 0));
+    if (ax >= 0x477ff000u) /* rounds to >= 65520: overflow */
+        return (uint16_t)(sign | 0x7c00u);
+    if (ax < 0x38800000u) { /* subnormal half or zero */
+        float a;
+        memcpy(&a, &ax, 4);
+        float v = a * 16777216.0f; /* 2^24 */
+        uint32_t m = (uint32_t)lrintf(v);
+        return (uint16_t)(sign | m);
+    }
+    uint32_t e = ((ax >> 23) - 112) << 10, m = (ax >> 13) & 1023u;
+    uint32_t h = e | m, rest = ax & 0x1fffu;
+    if (rest > 0x1000u || (rest == 0x1000u && (h & 1u)))
+        h++;
+    return (uint16_t)(sign | h);
+}
+
+char *rs_fmt_float(char buf[32], float f)
+{
+    assert(isfinite(f));
+    for (int prec = 1; prec <= 9; prec++) {
+        snprintf(buf, 32, "%.*g", prec, (double)f);
+        if (strtof(buf, NULL) == f)
+            break;
+    }
+    if (!strpbrk(buf, ".eEn"))
+        strcat(buf, ".0");
+    return buf;
+}
+
+int rs_parse_double(const char *s, double *out)
+{
+    if (!s)
+        return -1;
+    while (*s == ' ' || *s == '\t')
+        s++;
+    if (!*s)
+        return -1;
+    char *end;
+    errno = 0;
+    double v = strtod(s, &end);
+    if (end == s || errno == ERANGE || !isfinite(v))
+        return -1;
+    while (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n')
+        end++;
+    if (*end)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+int rs_parse_long(const char *s, long *out)
+{
+    if (!s)
+        return -1;
+    while (*s == ' ' || *s == '\t')
+        s++;
+    if (!*s)
+        return -1;
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (end == s || errno == ERANGE)
+        return -1;
+    while (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n')
+        end++;
+    if (*end)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+void rs_buf_append(rs_buf *b, const char *s, size_t n)
+{
+    if (b->len + n + 1 > b->cap) {
+        b->cap = (b->len + n + 1) * 2;
+        b->data = rs_realloc(b->data, b->cap);
+    }
+    memcpy(b->data + b->len, s, n);
+    b->len += n;
+    b->data[b->len] = 0;
+}
+
+void rs_buf_puts(rs_buf *b, const char *s) { rs_buf_append(b, s, strlen(s)); }
+
+void rs_buf_printf(rs_buf *b, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    int n = vsnprintf(NULL, 0, fmt, ap);
+    va_end(ap);
+    if (b->len + (size_t)n + 1 > b->cap) {
+        b->cap = (b->len + (size_t)n + 1) * 2;
+        b->data = rs_realloc(b->data, b->cap);
+    }
+    va_start(ap, fmt);
+    vsnprintf(b->data + b->len, (size_t)n + 1, fmt, ap);
+    va_end(ap);
+    b->len += (size_t)n;
+}
+
+void rs_buf_free(rs_buf *b)
+{
+    free(b->data);
+    b->data = NULL;
+    b->len = b->cap = 0;
+}

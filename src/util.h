@@ -1,0 +1,110 @@
+/* util.h — shared helpers: error reporting, files, staged output folders,
+ * hashing, half floats, round-trip float formatting.
+ *
+ * Error convention (whole project): a function that fails on bad input prints
+ * exactly ONE line through rs_error() naming file[:line], key and value, and
+ * returns a nonzero value (RS_ERR). Callers do not print again; they return
+ * RS_ERR upward and main() exits with status 2 (RS_EXIT_BAD_INPUT). */
+#ifndef RSMC_UTIL_H
+#define RSMC_UTIL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define RS_OK 0
+#define RS_ERR 1
+#define RS_EXIT_BAD_INPUT 2
+#define RS_PRINTF(a, b) __attribute__((format(printf, a, b)))
+#define RS_COUNT(a) (sizeof(a) / sizeof((a)[0]))
+#define RS_VERSION "0.1.0"
+
+/* Prints "rsmc: <msg>\n" to stderr. Only the first call per process prints
+ * unless rs_error_reset() is called (one line per failure). */
+void rs_error(const char *fmt, ...) RS_PRINTF(1, 2);
+void rs_error_reset(void);
+int rs_error_count(void);
+/* Prints "rsmc: warning: <msg>\n" to stderr (not limited). */
+void rs_warn(const char *fmt, ...) RS_PRINTF(1, 2);
+/* Prints "rsmc: <msg>\n" to stderr when RSMC_VERBOSE is set. */
+void rs_log(const char *fmt, ...) RS_PRINTF(1, 2);
+
+/* Allocation that aborts on out-of-memory (programmer/system error). */
+void *rs_malloc(size_t n);
+void *rs_calloc(size_t n, size_t size);
+void *rs_realloc(void *p, size_t n);
+char *rs_strdup(const char *s);
+/* snprintf into a malloc'd string. */
+char *rs_sprintf(const char *fmt, ...) RS_PRINTF(1, 2);
+
+/* Reads a whole file; NUL-terminates (len excludes the NUL). Returns NULL
+ * and prints "PATH: cannot read: strerror" on failure. */
+char *rs_read_file(const char *path, size_t *len);
+/* Same, but prints nothing on failure. */
+char *rs_read_file_quiet(const char *path, size_t *len);
+/* Writes PATH.tmp-PID then renames onto PATH. Prints an error on failure. */
+int rs_write_file_atomic(const char *path, const void *data, size_t len);
+/* mkdir -p; prints an error naming the folder on failure. */
+int rs_mkdir_p(const char *path);
+/* rm -rf (silent; returns 0 if the path is gone afterwards). */
+int rs_remove_tree(const char *path);
+int rs_file_exists(const char *path);
+int rs_is_dir(const char *path);
+/* Joins with '/', malloc'd. */
+char *rs_path_join(const char *a, const char *b);
+/* Directory part of PATH ("." if none), malloc'd. */
+char *rs_dirname(const char *path);
+/* Pointer to the last path component inside PATH. */
+const char *rs_basename(const char *path);
+/* Lowercased extension without the dot, into buf ("" if none). */
+void rs_extension(const char *path, char *buf, size_t cap);
+
+/* Staged output folder: everything is written into a temporary sibling
+ * folder, which replaces FINAL only on commit. Interrupting the process
+ * (SIGINT/SIGTERM) removes the temporary folder. One stage at a time. */
+typedef struct rs_stage {
+    char *final_dir; /* the folder the user named */
+    char *tmp_dir;   /* where to write now */
+} rs_stage;
+int rs_stage_begin(rs_stage *st, const char *final_dir);
+int rs_stage_commit(rs_stage *st); /* renames tmp onto final, frees */
+void rs_stage_abort(rs_stage *st); /* removes tmp, frees */
+
+/* 64-bit content hash (XXH3-64) and its 16-digit lowercase hex form. */
+uint64_t rs_hash64(const void *data, size_t len, uint64_t seed);
+void rs_hex64(uint64_t h, char out[17]);
+/* Incremental hashing (XXH3-64 streaming). */
+typedef struct rs_hasher rs_hasher;
+rs_hasher *rs_hasher_create(void);
+void rs_hasher_update(rs_hasher *h, const void *data, size_t len);
+uint64_t rs_hasher_digest(const rs_hasher *h);
+void rs_hasher_destroy(rs_hasher *h);
+
+/* Monotonic wall clock in seconds. */
+double rs_now(void);
+
+/* IEEE half <-> float (round to nearest even). */
+float rs_half_to_float(uint16_t h);
+uint16_t rs_float_to_half(float f);
+
+/* Shortest text that parses back (strtof) to exactly F, always with a '.'
+ * or an exponent so GLSL reads it as a float literal ("1.0", "0.1", "1e-05").
+ * Non-finite values assert. Returns buf. */
+char *rs_fmt_float(char buf[32], float f);
+
+/* Strict number parsing of a whole token (leading/trailing blanks allowed).
+ * Return 0 on success, nonzero if not a finite number / not an integer /
+ * out of the type's range. */
+int rs_parse_double(const char *s, double *out);
+int rs_parse_long(const char *s, long *out);
+
+/* Dynamic string buffer. */
+typedef struct rs_buf {
+    char *data;
+    size_t len, cap;
+} rs_buf;
+void rs_buf_append(rs_buf *b, const char *s, size_t n);
+void rs_buf_puts(rs_buf *b, const char *s);
+void rs_buf_printf(rs_buf *b, const char *fmt, ...) RS_PRINTF(2, 3);
+void rs_buf_free(rs_buf *b);
+
+#endif

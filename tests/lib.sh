@@ -1,0 +1,29 @@
+# tests/lib.sh — helpers for CLI tests. Source it; each check prints
+# "ok - NAME" or "not ok - NAME" (counted by tests/run_tests.sh).
+# Environment: RSMC (the binary), ROOT (repo root), BUILD.
+set -u
+: "${ROOT:=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}"
+: "${BUILD:=build}"
+: "${RSMC:=$ROOT/$BUILD/rsmc}"
+: "${RSMC_SCENES:=$ROOT/../shared/scenes}"
+export RSMC_SCENES
+T=$(mktemp -d "${TMPDIR:-/tmp}/rsmc-test.XXXXXX")
+trap 'rm -rf "$T"' EXIT
+ok() { echo "ok - $*"; }
+notok() { echo "not ok - $*"; }
+# check NAME CMD... : passes when CMD exits 0
+check() { local n=$1; shift; if "$@"; then ok "$n"; else notok "$n"; fi; }
+# check_exit NAME STATUS CMD... : passes when CMD exits with STATUS
+check_exit() {
+    local n=$1 want=$2; shift 2
+    "$@" >"$T/out" 2>"$T/err"; local rc=$?
+    if [ "$rc" -eq "$want" ]; then ok "$n"; else notok "$n (exit $rc, want $want: $(head -c 300 "$T/err"))"; fi
+}
+# check_err NAME REGEX CMD... : exit 2, stderr is ONE line matching REGEX
+check_err() {
+    local n=$1 re=$2; shift 2
+    "$@" >"$T/out" 2>"$T/err"; local rc=$?
+    local lines; lines=$(grep -c '' "$T/err")
+    if [ "$rc" -eq 2 ] && [ "$lines" -eq 1 ] && grep -qE -- "$re" "$T/err"; then ok "$n"
+    else notok "$n (exit $rc, $lines lines: $(head -c 300 "$T/err"))"; fi
+}
