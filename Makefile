@@ -11,7 +11,7 @@ WARN    := -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wformat=2 \
 ifeq ($(WERROR),1)
 WARN    += -Werror
 endif
-CPPFLAGS := -D_DEFAULT_SOURCE -D_POSIX_C_SOURCE=200809L -I. -Isrc -Igen -Iruntime \
+CPPFLAGS := -D_DEFAULT_SOURCE -D_XOPEN_SOURCE=700 -I. -Isrc -Igen -Iruntime \
             -I/usr/include/stb -I/usr/include/OpenEXR
 CFLAGS  := -std=c11 $(OPT) -g $(WARN) $(SAN) -pthread
 LDLIBS  := -lSPIRV -lglslang-default-resource-limits -lglslang -lMachineIndependent \

@@ -364,7 +364,7 @@ rs_hasher *rs_hasher_create(void)
     rs_hasher *h = rs_malloc(sizeof *h);
     h->st = XXH3_createState();
     if (!h->st)
-        oom(sizeof(XXH3_state_t));
+        oom(64);
     XXH3_64bits_reset(h->st);
     return h;
 }
