@@ -67,6 +67,11 @@ typedef struct rs_scene {
     /* [render] */
     float background[3];
     int width, height;     /* default 512 x 512 */
+
+    /* Load statistics (additive). */
+    uint32_t n_degenerate;  /* zero-area or non-finite triangles dropped */
+    uint32_t n_hidden_tris; /* triangles left out by [model] hide */
+    double load_seconds;    /* wall time of rs_scene_load */
 } rs_scene;
 
 /* Loads a scene INI (.ini) or a bare model (.obj .ply .gltf .glb ...).
@@ -78,5 +83,28 @@ void rs_scene_free(rs_scene *s);
 /* Light matrices (SPEC §2): eye at c - d * D/2, looking along d, width W,
  * depth range [0, D] -> [0,1]. Writes light view_proj. */
 void rs_scene_light_matrix(const rs_scene *s, float out[16]);
+
+/* ---- Internal to src/scene*.c (not a contract for other modules). ---- */
+#include <stddef.h>
+/* What [model] asks of the model loader (scene_model.c). */
+typedef struct rs_model_opts {
+    const char *path;  /* model file */
+    int up_z;          /* rotate +z up to +y up: (x, y, z) -> (x, z, -y) */
+    float scale;       /* uniform scale of positions */
+    char **hide;       /* names of meshes / nodes / materials to leave out */
+    int n_hide;
+} rs_model_opts;
+/* Fills verts, indices, draws, mats, texs, bmin/bmax, center/radius,
+ * n_degenerate, n_hidden_tris and model_path of S. On error prints one line
+ * ("MODEL: reason"), frees what it made and returns RS_ERR. */
+int rs_scene_load_model(rs_scene *s, const rs_model_opts *o);
+/* Textures (scene_texture.c). A failed load warns (rs_warn) and returns
+ * RS_ERR leaving T empty. */
+int rs_texture_load_file(rs_texture *t, const char *path);
+int rs_texture_load_memory(rs_texture *t, const char *name, const void *data, size_t len);
+/* Copies W x H RGBA8 (rows flipped when FLIP) and builds the mip chain. */
+int rs_texture_from_rgba8(rs_texture *t, const char *name, const uint8_t *rgba, int w, int h,
+                          int flip);
+void rs_texture_free(rs_texture *t);
 
 #endif
