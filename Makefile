@@ -25,8 +25,9 @@ LIB_SRC := $(filter-out src/main.c,$(LIB_SRC))
 LIB_OBJ := $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+FUZZ_SRC := $(sort $(wildcard tests/fuzz/fuzz_*.c))
 
-.PHONY: all deps demo test asan bench fuzz format-check clean tests
+.PHONY: all deps demo test asan bench fuzz fuzz-run test-asan-run format-check clean tests
 all: deps $(BUILD)/rsmc
 
 deps:
@@ -47,7 +48,13 @@ $(BUILD)/tests/%: tests/%.c $(BUILD)/librsmc.a
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) $< -o $@ $(BUILD)/librsmc.a $(LDLIBS) $(TEST_LDLIBS)
 
-tests: $(BUILD)/rsmc $(TEST_BIN)
+# the fuzz targets, with a plain main() for replaying corpora in `make test`
+REPLAY_BIN := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/replay/%)
+$(BUILD)/replay/%: tests/fuzz/%.c tests/fuzz/driver.c $(BUILD)/librsmc.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $< tests/fuzz/driver.c -o $@ $(BUILD)/librsmc.a $(LDLIBS)
+
+tests: $(BUILD)/rsmc $(TEST_BIN) $(REPLAY_BIN)
 
 test: deps tests
 	@BUILD=$(BUILD) bash tests/run_tests.sh
@@ -69,10 +76,25 @@ demo: all
 bench: all
 	@bash scripts/bench.sh $(BUILD)
 
+# libFuzzer targets (clang, ASan + UBSan): make fuzz FUZZ_SECONDS=N
+FUZZ_SECONDS ?= 30
+FUZZ_BIN := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
+fuzz:
+	@bash scripts/deps.sh
+	$(MAKE) BUILD=build-fuzz CC=clang OPT=-O1 \
+	  SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer" fuzz-run
+
+$(BUILD)/fuzz/%: tests/fuzz/%.c $(BUILD)/librsmc.a
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -fsanitize=fuzzer $< -o $@ $(BUILD)/librsmc.a $(LDLIBS)
+
+fuzz-run: $(FUZZ_BIN)
+	@BUILD=$(BUILD) FUZZ_SECONDS=$(FUZZ_SECONDS) bash scripts/fuzz.sh
+
 format-check:
 	clang-format --dry-run --Werror $(wildcard src/*.[ch] gen/*.[ch] runtime/*.[ch] tests/*.c)
 
 clean:
-	rm -rf $(BUILD) build-asan
+	rm -rf $(BUILD) build-asan build-fuzz
 
 -include $(LIB_OBJ:.o=.d) $(BUILD)/obj/src/main.d

@@ -8,6 +8,7 @@
 #define RSMC_BAKE_H
 
 #include <stdint.h>
+#include <stdio.h>
 
 #include "variant.h"
 
@@ -20,19 +21,27 @@ typedef struct rs_pointset {
     double d_min;  /* smallest pairwise distance */
     double max_r;  /* max |xi| */
     char source[RS_PATH_MAX]; /* "generated" or the CSV path */
+    uint32_t seed; /* generator seed (generated sets; 0 for CSV sets) */
 } rs_pointset;
 
 /* Generates exactly N points (1..1024) in the unit disk, seeded; target
- * rho >= 0.70 with max |xi| >= 0.9 for N >= 8. Returns RS_OK. */
+ * rho >= 0.70 with max |xi| >= 0.9 for N >= 8. Returns RS_OK.
+ * (Points may lie on the rim; sorted by radius, then angle; N = 1 is the
+ * centre; weights 1/n; source "generated". N outside 1..1024: RS_ERR.) */
 int rs_poisson_generate(int n, uint32_t seed, rs_pointset *out);
 /* Loads a CSV of "x,y" rows (a header row and '#' comments allowed);
  * checks every point is inside the unit disk. Errors name PATH:LINE. */
 int rs_pointset_load_csv(const char *path, rs_pointset *out);
-/* Computes rho, d_min, max_r from xy. */
+/* Computes rho, d_min, max_r from xy (n < 2: d_min = rho = 0). */
 void rs_pointset_figures(rs_pointset *ps);
 /* Sets w: RS_WEIGHT_UNIFORM 1/n; RS_WEIGHT_PAPER |xi|^2 / sum |xj|^2. */
 void rs_pointset_weights(rs_pointset *ps, rs_weighting weighting);
 void rs_pointset_free(rs_pointset *ps);
+/* Prints PS as CSV that rs_pointset_load_csv reads back: two '#' comment
+ * lines (n, seed or source, rho, d_min, max_r, d_hex), then one "x,y" row
+ * per point (rs_fmt_float, exact). Generated sets are sorted by radius,
+ * then angle (atan2), then x, then y. */
+void rs_pointset_print_csv(const rs_pointset *ps, FILE *f);
 
 /* Everything a variant bakes. */
 typedef struct rs_bake {

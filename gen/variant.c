@@ -161,8 +161,8 @@ static void range_text(const param *p, char *buf, size_t cap)
         snprintf(buf, cap, "0..4294967295");
         break;
     case T_FLOAT:
-        rs_fmt_float(a, (float)p->lo);
-        rs_fmt_float(b, (float)p->hi);
+        snprintf(a, sizeof a, "%g", p->lo);
+        snprintf(b, sizeof b, "%g", p->hi);
         snprintf(buf, cap, "%c%s, %s%c", p->lo_open ? '(' : '[', a, b, p->hi_open ? ')' : ']');
         break;
     case T_ENUM: {
@@ -261,9 +261,6 @@ static int set_param(rs_variant *v, const param *p, const char *value, const cha
     case T_SEED: {
         long x;
         if (rs_parse_long(value, &x) != 0) {
-            double d;
-            if (rs_parse_double(value, &d) == 0)
-                return fail(err, cap, origin, p, value, "not an integer");
             trim_copy(tok, sizeof tok, value);
             char *end;
             strtol(tok, &end, 10);

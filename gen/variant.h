@@ -10,6 +10,12 @@
  *   rsm.samples, pcss.samples, pcss.blocker_samples: 1..1024
  *   ssao.kernel: 1..256; ssao.noise: 1..16; blur.size: 1..15
  *   rsm.size: 16..8192 (also checked against GL_MAX_TEXTURE_SIZE at run time)
+ *   (the float ranges, bool spellings and path rules: table at the top of variant.c)
+ *
+ * JSON: floats are cJSON raw numbers in rs_fmt_float text ("0.09"); after
+ * cJSON_Parse they are numbers, and rs_variant_from_json gets the exact float
+ * back either way. rs_variant_from_json requires every key and rejects
+ * unknown ones. A failing load/set/from_json leaves V unchanged.
  */
 #ifndef RSMC_VARIANT_H
 #define RSMC_VARIANT_H

@@ -22,6 +22,8 @@ typedef struct rt_backend_desc {
     int width, height;           /* screen-sized attachments */
     int rsm_size;                /* rsm-sized attachments (square) */
     int validate;                /* vk: enable VK_LAYER_KHRONOS_validation; any message fails */
+    const char *origin;          /* optional: the scene path, to name it in size errors
+                                    ("SCENE: width=N: beyond the driver's limit M") */
 } rt_backend_desc;
 
 typedef struct rt_device_info {

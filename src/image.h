@@ -37,6 +37,7 @@ void rs_layer_flip_rows(rs_layer *l);
  * The header's channel list is sorted by name (as EXR requires), so in the
  * file the layers appear in alphabetical order: depth.Z, flux.A, flux.B, ...
  * All layers must share one size; layer + channel names must be unique.
+ * A layer named "" is written with bare channel names ("R", "G", ...).
  * Errors: "PATH: cannot write: ...", "PATH: <OpenEXR message>". */
 int rs_exr_write(const char *path, const rs_layer *layers, int n);
 /* Reads every layer back, grouping "NAME.CH" channels into layers in file

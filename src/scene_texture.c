@@ -31,6 +31,8 @@
 #include <stb_image.h>
 #if defined(__GNUC__)
 #pragma GCC diagnostic pop
+/* static stb functions we do not call are reported at the end of the unit */
+#pragma GCC diagnostic ignored "-Wunused-function"
 #endif
 
 /* sRGB byte -> linear, and the linear value at each midpoint between two

@@ -1,0 +1,71 @@
+/* compile.h — in-process GLSL -> SPIR-V with glslang's C API, validated
+ * with SPIRV-Tools. Thread-safe: gen_compile_init() once (any thread, it
+ * uses pthread_once), then gen_compile() from any number of threads, each
+ * with its own shader objects.
+ *
+ * Targets:
+ *   GEN_TARGET_GL_GLSL  the GLSL is checked as desktop OpenGL GLSL (no SPIR-V kept)
+ *   GEN_TARGET_VK_SPV   SPIR-V 1.3 for Vulkan 1.1, validated as SPV_ENV_VULKAN_1_1
+ *   GEN_TARGET_GL_SPV   SPIR-V 1.0 for OpenGL 4.5 (GL_ARB_gl_spirv), SPV_ENV_OPENGL_4_5
+ * -O (optimize): glslang runs SPIRV-Tools' performance passes while it
+ * generates the module (this SPIRV-Tools release has no C optimizer API);
+ * the result is validated again by us.
+ *
+ * Errors: one line "TEMPLATE:LINE: <glslang message> (variant KEY)" where
+ * TEMPLATE:LINE is mapped back through the specializer's line map.
+ */
+#ifndef RSMC_COMPILE_H
+#define RSMC_COMPILE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "specialize.h"
+
+typedef enum { GEN_STAGE_VERT = 0, GEN_STAGE_FRAG = 1 } gen_stage;
+typedef enum { GEN_TARGET_GL_GLSL = 0, GEN_TARGET_VK_SPV, GEN_TARGET_GL_SPV } gen_target;
+
+typedef struct gen_compile_desc {
+    const char *source;          /* GLSL text */
+    const gen_spec_out *map;     /* line map for messages (may be NULL) */
+    gen_stage stage;
+    gen_target target;
+    int glsl_version;            /* 450 or 410 (410 only for GEN_TARGET_GL_GLSL) */
+    int optimize;                /* -O */
+    const char *variant_key;     /* for messages */
+} gen_compile_desc;
+
+void gen_compile_init(void);
+/* Compiles; for SPIR-V targets *words and *n_words receive a malloc'd module
+ * (NULL and 0 for GEN_TARGET_GL_GLSL). RS_OK or RS_ERR (message printed). */
+int gen_compile(const gen_compile_desc *d, uint32_t **words, size_t *n_words);
+/* Validates a SPIR-V module for TARGET (VK or GL). RS_OK or RS_ERR;
+ * the validator's message goes to MSG (malloc'd) when MSG is not NULL. */
+int gen_validate_spv(gen_target target, const uint32_t *words, size_t n_words, char **msg);
+
+#endif
+
+/* ---- a whole variant ------------------------------------------------------ */
+#include "bake.h"
+#include "variant.h"
+
+typedef struct gen_options {
+    const char *template_dir; /* folder holding the templates */
+    const char *display;      /* its name in messages ("templates") */
+    int dynamic;              /* --mode dynamic */
+    int glsl410;              /* --glsl 410: also write glsl410/ */
+    int optimize;             /* -O */
+} gen_options;
+
+/* The text a placeholder NAME expands to for PASS (index into gen_passes)
+ * and TARGET (GL targets and GLSL 4.10 share GEN_TARGET_GL_*), malloc'd;
+ * NULL for a name the generator does not know. */
+char *gen_subst_value(const char *name, int pass, gen_target target, const gen_options *o, const rs_variant *v,
+                      const rs_bake *b);
+/* Variant key: rs_hash64 over the generator version, the options, the
+ * canonical parameters, every template file's bytes and the baked sets. */
+int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b, char key[17]);
+/* Specializes, compiles and validates every pass and writes glsl/, spv/vk,
+ * spv/gl, (glsl410/, params.bin) and manifest.json into DIR (which exists).
+ * RS_OK or RS_ERR (one message printed). */
+int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key, const char *dir);

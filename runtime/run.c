@@ -1,0 +1,551 @@
+/* run.c — `rsmc run`: executes the manifest's pass list on one backend,
+ * headless, and writes the run folder of SPEC §5 (staged: an error or a
+ * signal leaves nothing behind).
+ *
+ * Parse (arguments), then validate (manifest, scene, sizes, --inputs-from
+ * images), then act (create the device, render N frames, read back every
+ * attachment of every pass, write EXRs, previews, overview and run.json). */
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "backend.h"
+#include "cli.h"
+#include "image.h"
+#include "manifest.h"
+#include "mathx.h"
+#include "scene.h"
+#include "util.h"
+
+#define RUN_MAX_SIZE 65536 /* sanity bound; the driver's limit is checked after create */
+#define RUN_MAX_FRAMES 100000
+#define OVERVIEW_PANEL 256
+
+typedef struct run_args {
+    const char *shaders, *backend, *scene, *out, *inputs_from;
+    int width, height; /* from the scene unless set */
+    int width_set, height_set;
+    int frames;
+    int validate;
+} run_args;
+
+static void run_usage(void)
+{
+    fputs("usage: rsmc run --shaders DIR --backend gl|vk|gl-spirv SCENE.ini|MODEL [-W w] [-H h]\n"
+          "                [--frames N] [--validate] [--inputs-from RUN] -o DIR\n",
+          stderr);
+}
+
+/* ---- parse ------------------------------------------------------------------ */
+
+static int parse_int_arg(const char *flag, const char *v, long lo, long hi, int *out)
+{
+    long n;
+    if (!v) {
+        rs_error("run: %s needs a value", flag);
+        return RS_ERR;
+    }
+    if (rs_parse_long(v, &n) != 0 || n < lo || n > hi) {
+        rs_error("run: %s %s: want an integer %ld..%ld", flag, v, lo, hi);
+        return RS_ERR;
+    }
+    *out = (int)n;
+    return RS_OK;
+}
+
+static int parse_args(int argc, char **argv, run_args *a)
+{
+    memset(a, 0, sizeof *a);
+    a->frames = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *s = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        const char **strp = NULL;
+        if (!strcmp(s, "--shaders"))
+            strp = &a->shaders;
+        else if (!strcmp(s, "--backend"))
+            strp = &a->backend;
+        else if (!strcmp(s, "-o"))
+            strp = &a->out;
+        else if (!strcmp(s, "--inputs-from"))
+            strp = &a->inputs_from;
+        if (strp) {
+            if (!v) {
+                rs_error("run: %s needs a value", s);
+                return RS_ERR;
+            }
+            *strp = v;
+            i++;
+        } else if (!strcmp(s, "-W") || !strcmp(s, "-H") || !strcmp(s, "--frames")) {
+            /* -W/-H: any integer here; the range is checked against the scene below */
+            int *dst = !strcmp(s, "-W") ? &a->width : !strcmp(s, "-H") ? &a->height : &a->frames;
+            int frames = dst == &a->frames;
+            if (parse_int_arg(s, v, frames ? 1 : -2147483647L, frames ? RUN_MAX_FRAMES : 2147483647L, dst) !=
+                RS_OK)
+                return RS_ERR;
+            if (dst == &a->width)
+                a->width_set = 1;
+            if (dst == &a->height)
+                a->height_set = 1;
+            i++;
+        } else if (!strcmp(s, "--validate")) {
+            a->validate = 1;
+        } else if (!strcmp(s, "-h") || !strcmp(s, "--help")) {
+            run_usage();
+            return RS_ERR;
+        } else if (s[0] == '-' && s[1]) {
+            rs_error("run: unknown option '%s'", s);
+            return RS_ERR;
+        } else if (a->scene) {
+            rs_error("run: more than one scene ('%s' and '%s')", a->scene, s);
+            return RS_ERR;
+        } else {
+            a->scene = s;
+        }
+    }
+    if (!a->shaders) {
+        rs_error("run: missing --shaders DIR");
+        return RS_ERR;
+    }
+    if (!a->backend) {
+        rs_error("run: missing --backend gl|vk|gl-spirv");
+        return RS_ERR;
+    }
+    if (!a->scene) {
+        rs_error("run: missing SCENE.ini or MODEL");
+        return RS_ERR;
+    }
+    if (!a->out) {
+        rs_error("run: missing -o DIR");
+        return RS_ERR;
+    }
+    return RS_OK;
+}
+
+/* ---- helpers ---------------------------------------------------------------- */
+
+static void pass_size(const rt_pass_desc *p, int w, int h, int rsm, int *pw, int *ph)
+{
+    *pw = p->size == RT_SIZE_RSM ? rsm : w;
+    *ph = p->size == RT_SIZE_RSM ? rsm : h;
+}
+
+/* Swaps between memory order (row 0 = bottom) and file order (row 0 = top). */
+static void flip_rows(const float *src, float *dst, int w, int h, int ch)
+{
+    size_t row = (size_t)w * (size_t)ch;
+    for (int y = 0; y < h; y++)
+        memcpy(dst + (size_t)(h - 1 - y) * row, src + (size_t)y * row, row * sizeof(float));
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+static void mean_median(const double *v, int n, double *mean, double *median)
+{
+    double *s = rs_malloc((size_t)n * sizeof *s);
+    double sum = 0;
+    for (int i = 0; i < n; i++) {
+        s[i] = v[i];
+        sum += v[i];
+    }
+    qsort(s, (size_t)n, sizeof *s, cmp_double);
+    *mean = sum / n;
+    *median = n % 2 ? s[n / 2] : 0.5 * (s[n / 2 - 1] + s[n / 2]);
+    free(s);
+}
+
+static void frame_ubo(const rs_scene *sc, const rt_manifest *m, int w, int h, int rsm, rs_frame_ubo *f)
+{
+    memset(f, 0, sizeof *f);
+    rs_mat4_look_at(sc->eye, sc->target, sc->up, f->view);
+    rs_mat4_perspective(sc->fov, (float)w / (float)h, sc->znear, sc->zfar, f->proj);
+    rs_mat4_mul(f->proj, f->view, f->view_proj);
+    rs_scene_light_matrix(sc, f->light_view_proj);
+    memcpy(f->eye, sc->eye, sizeof sc->eye);
+    f->eye[3] = 1.0f;
+    memcpy(f->light_dir, sc->light_dir, sizeof sc->light_dir);
+    memcpy(f->light_color, sc->light_color, sizeof sc->light_color);
+    memcpy(f->background, sc->background, sizeof sc->background);
+    f->background[3] = 1.0f;
+    float W = sc->light_width > 0 ? sc->light_width : 2.0f * sc->radius;
+    float D = sc->light_depth > 0 ? sc->light_depth : 2.0f * sc->radius;
+    const double deg = 3.14159265358979323846 / 180.0;
+    f->rsm_params[0] = m->params.rsm_radius * W;
+    f->rsm_params[1] = (float)((double)(D / W) * tan(0.5 * (double)m->params.pcss_light_angle * deg));
+    f->rsm_params[2] = 1.0f / (float)rsm;
+    f->rsm_params[3] = sc->ambient;
+    f->screen[0] = w;
+    f->screen[1] = h;
+    f->screen[2] = rsm;
+    f->screen[3] = 0;
+}
+
+/* ---- --inputs-from ---------------------------------------------------------- */
+
+/* Layers of RUN/PASS.exr, checked against the pass: one layer per
+ * attachment with the right size and channel count. On success *layers
+ * holds them in attachment order, flipped back to memory order. */
+static int load_inputs(const char *run, const rt_pass_desc *p, int pw, int ph, rs_layer *out)
+{
+    char name[64];
+    snprintf(name, sizeof name, "%s.exr", p->name);
+    char *path = rs_path_join(run, name);
+    rs_layer *ls = NULL;
+    int n = 0, rc = RS_OK;
+    if (rs_exr_read(path, &ls, &n) != RS_OK) {
+        free(path);
+        return RS_ERR;
+    }
+    int a = 0;
+    for (; a < p->n_outputs; a++) {
+        const rt_attachment_desc *ad = &p->outputs[a];
+        int ch = rt_format_channels(ad->format);
+        const rs_layer *l = NULL;
+        for (int k = 0; k < n; k++)
+            if (!strcmp(ls[k].name, ad->name))
+                l = &ls[k];
+        if (!l) {
+            rs_error("%s: layer '%s' missing (pass '%s' needs it)", path, ad->name, p->name);
+            rc = RS_ERR;
+            break;
+        } else if (l->w != pw || l->h != ph || l->channels != ch) {
+            rs_error("%s: layer '%s' is %dx%d with %d channels, want %dx%d with %d (render at the same size)",
+                     path, ad->name, l->w, l->h, l->channels, pw, ph, ch);
+            rc = RS_ERR;
+            break;
+        } else {
+            rs_layer_init(&out[a], ad->name, pw, ph, ch, rt_format_is_depth(ad->format));
+            flip_rows(l->data, out[a].data, pw, ph, ch);
+        }
+    }
+    if (rc != RS_OK)
+        for (int k = 0; k < a; k++)
+            rs_layer_free(&out[k]);
+    rs_layers_free(ls, n);
+    free(path);
+    return rc;
+}
+
+/* ---- output ----------------------------------------------------------------- */
+
+static int write_previews(const char *dir, const rt_pass_desc *p, const rs_layer *ls)
+{
+    for (int a = 0; a < p->n_outputs; a++) {
+        const rs_layer *l = &ls[a];
+        uint8_t *px = rs_malloc((size_t)l->w * (size_t)l->h * 3);
+        rs_preview(l, NULL, px);
+        char *name = rs_sprintf("png/%s.%s.png", p->name, l->name);
+        char *path = rs_path_join(dir, name);
+        int rc = rs_png_write(path, l->w, l->h, 3, px);
+        free(path);
+        free(name);
+        free(px);
+        if (rc != RS_OK)
+            return RS_ERR;
+    }
+    return RS_OK;
+}
+
+static const rs_layer *find_layer(const rt_manifest *m, rs_layer *const *layers, const char *pass,
+                                  const char *att)
+{
+    int p = rt_manifest_pass(m, pass);
+    if (p < 0)
+        return NULL;
+    int a = rt_manifest_attachment(&m->passes[p], att);
+    return a < 0 ? NULL : &layers[p][a];
+}
+
+static int write_overview(const char *dir, const rt_manifest *m, rs_layer *const *layers)
+{
+    const rs_layer *d = find_layer(m, layers, "rsm", "depth"), *pos = find_layer(m, layers, "rsm", "position"),
+                   *nrm = find_layer(m, layers, "rsm", "normal"), *flux = find_layer(m, layers, "rsm", "flux"),
+                   *col = find_layer(m, layers, "lighting", "color");
+    if (!d || !pos || !nrm || !flux || !col)
+        return RS_OK; /* a pass list without the five panels has no overview */
+    char *path = rs_path_join(dir, "overview.png");
+    int rc = rs_overview_write(path, d, pos, nrm, flux, col, OVERVIEW_PANEL);
+    free(path);
+    return rc;
+}
+
+typedef struct run_stats {
+    rt_device_info info;
+    double *ms; /* frames x passes */
+    int frames;
+    double wall_ms;
+} run_stats;
+
+static int write_json(const char *dir, const run_args *a, const rt_manifest *m, const rs_scene *sc, int w, int h,
+                      int rsm, const run_stats *st, int first_pass)
+{
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "backend", a->backend);
+    cJSON_AddStringToObject(j, "api", st->info.api);
+    cJSON_AddStringToObject(j, "vendor", st->info.vendor);
+    cJSON_AddStringToObject(j, "renderer", st->info.renderer);
+    cJSON_AddStringToObject(j, "version", st->info.version);
+    cJSON_AddStringToObject(j, "driver_name", st->info.driver_name);
+    cJSON_AddStringToObject(j, "driver_info", st->info.driver_info);
+    cJSON_AddStringToObject(j, "variant_key", m->variant_key);
+    cJSON_AddStringToObject(j, "generator_version", m->generator_version);
+    cJSON_AddStringToObject(j, "mode", m->dynamic ? "dynamic" : "baked");
+    cJSON_AddStringToObject(j, "shaders", a->shaders);
+    cJSON_AddStringToObject(j, "scene", a->scene);
+    cJSON_AddNumberToObject(j, "width", w);
+    cJSON_AddNumberToObject(j, "height", h);
+    cJSON_AddNumberToObject(j, "rsm_size", rsm);
+    cJSON_AddNumberToObject(j, "frames", st->frames);
+    cJSON_AddNumberToObject(j, "triangles", sc->n_indices / 3);
+    cJSON_AddNumberToObject(j, "vertices", sc->n_verts);
+    cJSON_AddNumberToObject(j, "materials", sc->n_mats);
+    cJSON_AddNumberToObject(j, "textures", sc->n_texs);
+    cJSON *passes = cJSON_AddArrayToObject(j, "passes");
+    double *col = rs_malloc((size_t)st->frames * sizeof(double));
+    for (int i = 0; i < m->n_passes; i++) {
+        const rt_pass_desc *p = &m->passes[i];
+        cJSON *pj = cJSON_CreateObject();
+        cJSON_AddStringToObject(pj, "name", p->name);
+        if (i >= first_pass) {
+            double mean, median;
+            for (int f = 0; f < st->frames; f++)
+                col[f] = st->ms[(size_t)f * (size_t)m->n_passes + (size_t)i];
+            mean_median(col, st->frames, &mean, &median);
+            cJSON_AddNumberToObject(pj, "gpu_ms_mean", mean);
+            cJSON_AddNumberToObject(pj, "gpu_ms_median", median);
+        } else {
+            /* uploaded from --inputs-from, not rendered */
+            cJSON_AddNullToObject(pj, "gpu_ms_mean");
+            cJSON_AddNullToObject(pj, "gpu_ms_median");
+        }
+        cJSON *atts = cJSON_AddArrayToObject(pj, "attachments");
+        int pw, ph;
+        pass_size(p, w, h, rsm, &pw, &ph);
+        for (int k = 0; k < p->n_outputs; k++) {
+            cJSON *aj = cJSON_CreateObject();
+            cJSON_AddStringToObject(aj, "name", p->outputs[k].name);
+            cJSON_AddStringToObject(aj, "format", rt_format_name(p->outputs[k].format));
+            cJSON_AddNumberToObject(aj, "width", pw);
+            cJSON_AddNumberToObject(aj, "height", ph);
+            cJSON_AddItemToArray(atts, aj);
+        }
+        cJSON_AddItemToArray(passes, pj);
+    }
+    free(col);
+    cJSON_AddNumberToObject(j, "wall_ms", st->wall_ms);
+    if (a->inputs_from)
+        cJSON_AddStringToObject(j, "inputs_from", a->inputs_from);
+    else
+        cJSON_AddNullToObject(j, "inputs_from");
+    char *text = cJSON_Print(j);
+    cJSON_Delete(j);
+    char *path = rs_path_join(dir, "run.json");
+    rs_buf b = {0};
+    rs_buf_puts(&b, text);
+    rs_buf_puts(&b, "\n");
+    int rc = rs_write_file_atomic(path, b.data, b.len);
+    rs_buf_free(&b);
+    free(path);
+    free(text);
+    return rc;
+}
+
+static void print_times(const rt_manifest *m, const run_stats *st, int first_pass)
+{
+    double *col = rs_malloc((size_t)st->frames * sizeof(double));
+    printf("%-10s %10s %10s  (%d frames, GPU ms)\n", "pass", "mean", "median", st->frames);
+    double tmean = 0, tmed = 0;
+    for (int i = first_pass; i < m->n_passes; i++) {
+        double mean, median;
+        for (int f = 0; f < st->frames; f++)
+            col[f] = st->ms[(size_t)f * (size_t)m->n_passes + (size_t)i];
+        mean_median(col, st->frames, &mean, &median);
+        tmean += mean;
+        tmed += median;
+        printf("%-10s %10.3f %10.3f\n", m->passes[i].name, mean, median);
+    }
+    printf("%-10s %10.3f %10.3f\n", "total", tmean, tmed);
+    free(col);
+}
+
+/* ---- the command -------------------------------------------------------------- */
+
+int run_main(int argc, char **argv)
+{
+    double t0 = rs_now();
+    run_args a;
+    if (parse_args(argc, argv, &a) != RS_OK)
+        return RS_EXIT_BAD_INPUT;
+
+    rt_manifest m;
+    rs_scene sc;
+    rs_stage stage = {0};
+    rt_device *dev = NULL;
+    rs_layer *layers[RT_MAX_PASSES] = {0};
+    rs_layer inputs[2][RT_MAX_ATTACHMENTS];
+    int n_inputs_loaded = 0;
+    run_stats st = {0};
+    int have_m = 0, have_sc = 0, staged = 0, rc = RS_ERR;
+    float *buf = NULL;
+
+    /* validate */
+    const rt_backend *be = rt_backend_find(a.backend);
+    if (!be) {
+        rs_error("run: --backend %s: unknown backend, want gl, vk or gl-spirv", a.backend);
+        return RS_EXIT_BAD_INPUT;
+    }
+    memset(&m, 0, sizeof m);
+    if (rt_manifest_load(a.shaders, &m) != RS_OK)
+        goto done;
+    have_m = 1;
+    if (m.n_passes < 1) {
+        rs_error("%s/manifest.json: passes: empty pass list", a.shaders);
+        goto done;
+    }
+    memset(&sc, 0, sizeof sc);
+    if (rs_scene_load(a.scene, &sc) != RS_OK)
+        goto done;
+    have_sc = 1;
+    int w = a.width_set ? a.width : sc.width, h = a.height_set ? a.height : sc.height;
+    if (w < 1 || w > RUN_MAX_SIZE) {
+        rs_error("%s: width=%d: want 1..%d", a.scene, w, RUN_MAX_SIZE);
+        goto done;
+    }
+    if (h < 1 || h > RUN_MAX_SIZE) {
+        rs_error("%s: height=%d: want 1..%d", a.scene, h, RUN_MAX_SIZE);
+        goto done;
+    }
+    int rsm = m.params.rsm_size;
+    if (rsm < 1 || rsm > RUN_MAX_SIZE) {
+        rs_error("%s/manifest.json: rsm.size=%d: want 1..%d", a.shaders, rsm, RUN_MAX_SIZE);
+        goto done;
+    }
+    int first_pass = 0;
+    if (a.inputs_from) {
+        /* The G-buffer passes come from RUN; rendering resumes after them. */
+        int pr = rt_manifest_pass(&m, "rsm"), pg = rt_manifest_pass(&m, "gbuffer");
+        if (pr != 0 || pg != 1) {
+            rs_error("%s/manifest.json: passes: --inputs-from needs 'rsm' and 'gbuffer' as passes 1 and 2",
+                     a.shaders);
+            goto done;
+        }
+        first_pass = 2;
+        for (int i = 0; i < first_pass; i++) {
+            int pw, ph;
+            pass_size(&m.passes[i], w, h, rsm, &pw, &ph);
+            if (load_inputs(a.inputs_from, &m.passes[i], pw, ph, inputs[i]) != RS_OK)
+                goto done;
+            n_inputs_loaded++;
+        }
+    }
+
+    /* act */
+    if (rs_stage_begin(&stage, a.out) != RS_OK)
+        goto done;
+    staged = 1;
+    char *pngdir = rs_path_join(stage.tmp_dir, "png");
+    int mk = rs_mkdir_p(pngdir);
+    free(pngdir);
+    if (mk != RS_OK)
+        goto done;
+
+    rt_backend_desc desc = {
+        .manifest = &m, .scene = &sc, .width = w, .height = h, .rsm_size = rsm, .validate = a.validate,
+        .origin = a.scene,
+    };
+    if (be->create(&desc, &dev) != RS_OK)
+        goto done;
+    be->info(dev, &st.info);
+    if (st.info.max_texture_size > 0) {
+        int mx = st.info.max_texture_size;
+        if (w > mx || h > mx) {
+            rs_error("%s: %s=%d: beyond the driver's limit %d", a.scene, w > mx ? "width" : "height",
+                     w > mx ? w : h, mx);
+            goto done;
+        }
+        if (rsm > mx) {
+            rs_error("%s/manifest.json: rsm.size=%d: beyond the driver's limit %d", a.shaders, rsm, mx);
+            goto done;
+        }
+    }
+    for (int i = 0; i < n_inputs_loaded; i++)
+        for (int k = 0; k < m.passes[i].n_outputs; k++)
+            if (be->upload(dev, i, k, inputs[i][k].data) != RS_OK)
+                goto done;
+
+    rs_frame_ubo fu;
+    frame_ubo(&sc, &m, w, h, rsm, &fu);
+    st.frames = a.frames;
+    st.ms = rs_calloc((size_t)a.frames * (size_t)m.n_passes, sizeof(double));
+    for (int f = 0; f < a.frames; f++)
+        if (be->render(dev, &fu, first_pass, st.ms + (size_t)f * (size_t)m.n_passes) != RS_OK)
+            goto done;
+
+    /* read back every attachment of every pass, in file order */
+    size_t max_px = (size_t)(w > rsm ? w : rsm) * (size_t)(h > rsm ? h : rsm);
+    buf = rs_malloc(max_px * 4 * sizeof(float));
+    for (int i = 0; i < m.n_passes; i++) {
+        const rt_pass_desc *p = &m.passes[i];
+        int pw, ph;
+        pass_size(p, w, h, rsm, &pw, &ph);
+        layers[i] = rs_calloc((size_t)p->n_outputs, sizeof(rs_layer));
+        for (int k = 0; k < p->n_outputs; k++) {
+            int ch = rt_format_channels(p->outputs[k].format);
+            rs_layer_init(&layers[i][k], p->outputs[k].name, pw, ph, ch, rt_format_is_depth(p->outputs[k].format));
+            if (be->read(dev, i, k, buf) != RS_OK)
+                goto done;
+            flip_rows(buf, layers[i][k].data, pw, ph, ch);
+        }
+    }
+    be->destroy(dev);
+    dev = NULL;
+
+    for (int i = 0; i < m.n_passes; i++) {
+        const rt_pass_desc *p = &m.passes[i];
+        char *name = rs_sprintf("%s.exr", p->name);
+        char *path = rs_path_join(stage.tmp_dir, name);
+        int r = rs_exr_write(path, layers[i], p->n_outputs);
+        free(path);
+        free(name);
+        if (r != RS_OK || write_previews(stage.tmp_dir, p, layers[i]) != RS_OK)
+            goto done;
+    }
+    if (write_overview(stage.tmp_dir, &m, layers) != RS_OK)
+        goto done;
+    st.wall_ms = (rs_now() - t0) * 1000.0;
+    if (write_json(stage.tmp_dir, &a, &m, &sc, w, h, rsm, &st, first_pass) != RS_OK)
+        goto done;
+    staged = 0;
+    if (rs_stage_commit(&stage) != RS_OK)
+        goto done;
+    if (a.frames > 1)
+        print_times(&m, &st, first_pass);
+    rc = RS_OK;
+
+done:
+    if (dev)
+        be->destroy(dev);
+    if (staged)
+        rs_stage_abort(&stage);
+    for (int i = 0; i < RT_MAX_PASSES; i++) {
+        if (layers[i]) {
+            rs_layers_free(layers[i], m.passes[i].n_outputs);
+        }
+    }
+    for (int i = 0; i < n_inputs_loaded; i++)
+        for (int k = 0; k < m.passes[i].n_outputs; k++)
+            rs_layer_free(&inputs[i][k]);
+    free(buf);
+    free(st.ms);
+    if (have_sc)
+        rs_scene_free(&sc);
+    if (have_m)
+        rt_manifest_free(&m);
+    return rc == RS_OK ? 0 : RS_EXIT_BAD_INPUT;
+}

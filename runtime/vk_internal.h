@@ -1,0 +1,156 @@
+/* vk_internal.h — private to the Vulkan backend (runtime/vk.c, runtime/vk_pass.c).
+ * Include after "#define VK_NO_PROTOTYPES" and <vulkan/vulkan.h>.
+ *
+ * The entry-point table: every Vulkan function the backend calls is a member
+ * of rt_device named after the function, loaded at create time (libvulkan is
+ * dlopen'ed, never linked). */
+#ifndef RSMC_VK_INTERNAL_H
+#define RSMC_VK_INTERNAL_H
+
+#include "backend.h"
+
+/* Loaded with vkGetInstanceProcAddr(NULL, ...). */
+#define VK_GLOBAL_FNS(X) X(vkCreateInstance) X(vkEnumerateInstanceLayerProperties) \
+    X(vkEnumerateInstanceExtensionProperties)
+
+/* Loaded with vkGetInstanceProcAddr(instance, ...). */
+#define VK_INSTANCE_FNS(X)                                                                    \
+    X(vkDestroyInstance) X(vkEnumeratePhysicalDevices) X(vkGetPhysicalDeviceProperties)        \
+    X(vkGetPhysicalDeviceProperties2) X(vkGetPhysicalDeviceQueueFamilyProperties)              \
+    X(vkGetPhysicalDeviceMemoryProperties) X(vkGetPhysicalDeviceFormatProperties)              \
+    X(vkEnumerateDeviceExtensionProperties) X(vkCreateDevice) X(vkGetDeviceProcAddr)
+
+/* Loaded with vkGetDeviceProcAddr(device, ...). */
+#define VK_DEVICE_FNS(X)                                                                      \
+    X(vkDestroyDevice) X(vkGetDeviceQueue) X(vkDeviceWaitIdle)                                 \
+    X(vkCreateBuffer) X(vkDestroyBuffer) X(vkGetBufferMemoryRequirements) X(vkBindBufferMemory) \
+    X(vkAllocateMemory) X(vkFreeMemory) X(vkMapMemory) X(vkUnmapMemory)                        \
+    X(vkCreateImage) X(vkDestroyImage) X(vkGetImageMemoryRequirements) X(vkBindImageMemory)     \
+    X(vkCreateImageView) X(vkDestroyImageView) X(vkCreateSampler) X(vkDestroySampler)          \
+    X(vkCreateRenderPass) X(vkDestroyRenderPass) X(vkCreateFramebuffer) X(vkDestroyFramebuffer) \
+    X(vkCreateShaderModule) X(vkDestroyShaderModule)                                           \
+    X(vkCreateDescriptorSetLayout) X(vkDestroyDescriptorSetLayout)                             \
+    X(vkCreatePipelineLayout) X(vkDestroyPipelineLayout)                                       \
+    X(vkCreateGraphicsPipelines) X(vkDestroyPipeline)                                          \
+    X(vkCreateDescriptorPool) X(vkDestroyDescriptorPool) X(vkAllocateDescriptorSets)           \
+    X(vkUpdateDescriptorSets)                                                                  \
+    X(vkCreateCommandPool) X(vkDestroyCommandPool) X(vkAllocateCommandBuffers)                 \
+    X(vkResetCommandBuffer) X(vkBeginCommandBuffer) X(vkEndCommandBuffer)                      \
+    X(vkCreateFence) X(vkDestroyFence) X(vkResetFences) X(vkWaitForFences) X(vkQueueSubmit)    \
+    X(vkCreateQueryPool) X(vkDestroyQueryPool) X(vkGetQueryPoolResults)                        \
+    X(vkCmdResetQueryPool) X(vkCmdWriteTimestamp)                                              \
+    X(vkCmdBeginRenderPass) X(vkCmdEndRenderPass) X(vkCmdBindPipeline)                         \
+    X(vkCmdBindDescriptorSets) X(vkCmdBindVertexBuffers) X(vkCmdBindIndexBuffer)               \
+    X(vkCmdDraw) X(vkCmdDrawIndexed) X(vkCmdPipelineBarrier)                                   \
+    X(vkCmdCopyImageToBuffer) X(vkCmdCopyBufferToImage)                                        \
+    X(vkCmdClearColorImage) X(vkCmdClearDepthStencilImage)
+
+/* A host-visible, coherent buffer, mapped for its whole life. */
+typedef struct vk_buffer {
+    VkBuffer buf;
+    VkDeviceMemory mem;
+    void *map;
+    VkDeviceSize size;
+} vk_buffer;
+
+typedef struct vk_image {
+    VkImage img;
+    VkDeviceMemory mem;
+    VkImageView view; /* all levels; depth: aspect DEPTH */
+    VkFormat fmt;
+    VkImageAspectFlags aspect;
+    uint32_t w, h, levels;
+} vk_image;
+
+/* One manifest pass. Scene passes have one descriptor set per albedo
+ * texture plus one for the white stand-in (index n_tex); fullscreen passes one. */
+typedef struct vk_pass {
+    uint32_t w, h;
+    int n_att;
+    vk_image att[RT_MAX_ATTACHMENTS];
+    int n_color, has_depth;
+    VkRenderPass rp;
+    VkFramebuffer fb;
+    VkDescriptorSetLayout dsl;
+    VkPipelineLayout layout;
+    VkPipeline pipe;
+    int n_sets;
+    VkDescriptorSet *sets; /* n_sets, inside d->set_store */
+} vk_pass;
+
+struct rt_device {
+    void *lib; /* dlopen("libvulkan.so.1") */
+    PFN_vkGetInstanceProcAddr vkGetInstanceProcAddr;
+#define X(name) PFN_##name name;
+    VK_GLOBAL_FNS(X)
+    VK_INSTANCE_FNS(X)
+    VK_DEVICE_FNS(X)
+#undef X
+    PFN_vkCreateDebugUtilsMessengerEXT vkCreateDebugUtilsMessengerEXT;
+    PFN_vkDestroyDebugUtilsMessengerEXT vkDestroyDebugUtilsMessengerEXT;
+
+    const rt_manifest *m;
+    const rs_scene *scene;
+    int width, height, rsm_size, validate;
+
+    VkInstance inst;
+    uint32_t inst_api;
+    VkDebugUtilsMessengerEXT messenger;
+    char vmsg[1024]; /* the first validation warning or error */
+    int vmsg_set;
+
+    VkPhysicalDevice phys;
+    VkPhysicalDeviceProperties props;
+    VkPhysicalDeviceMemoryProperties memprops;
+    char driver_name[256], driver_info[256];
+    uint32_t qfam, ts_valid_bits;
+    VkDevice dev;
+    VkQueue queue;
+
+    VkCommandPool cpool;
+    VkCommandBuffer cmd;  /* the frame; recorded once per distinct first_pass */
+    VkCommandBuffer xcmd; /* one-shot transfers (create, read, upload) */
+    VkFence fence;
+    VkQueryPool qpool; /* 2 timestamps per pass, or null when timestampValidBits = 0 */
+    int recorded_first;
+
+    vk_buffer vbo, ibo, mat_ubo, frame_ubo, params, staging;
+    VkDeviceSize mat_stride;
+    int n_mat_slots; /* n_mats + 1 (grey default) */
+    vk_image *tex;
+    int n_tex;
+    vk_image white;
+    VkSampler smp_albedo, smp_input;
+    VkDescriptorPool dpool;
+    VkDescriptorSet *set_store; /* every pass's sets */
+    vk_pass pass[RT_MAX_PASSES];
+};
+
+/* vk.c */
+int rt_vk_check_valid(rt_device *d);
+int rt_vk_fail(rt_device *d, const char *ctx, const char *fn, VkResult r);
+const char *rt_vk_call_name(const char *expr);
+void rt_vk_barrier(rt_device *d, VkCommandBuffer cb, const vk_image *im, VkImageLayout from, VkImageLayout to,
+                   VkPipelineStageFlags ss, VkAccessFlags sa, VkPipelineStageFlags ds, VkAccessFlags da);
+int rt_vk_oneshot_begin(rt_device *d, const char *ctx);
+int rt_vk_oneshot_end(rt_device *d, const char *ctx);
+int rt_vk_submit_wait(rt_device *d, VkCommandBuffer cb, const char *ctx);
+VkImageLayout rt_vk_rest_layout(rt_format f);
+VkFormat rt_vk_format(rt_format f);
+int rt_vk_image_create(rt_device *d, const char *ctx, uint32_t w, uint32_t h, rt_format f, vk_image *im);
+void rt_vk_image_destroy(rt_device *d, vk_image *im);
+
+/* vk_pass.c */
+int rt_vk_make_passes(rt_device *d);       /* attachments (cleared), render passes, pipelines, sets */
+void rt_vk_pass_deinit(rt_device *d, vk_pass *p);
+int rt_vk_record(rt_device *d, int first_pass); /* records d->cmd */
+
+/* Returns the error line for a failed call, naming the function. */
+#define VK_TRY(d, ctx, call)                                            \
+    do {                                                                \
+        VkResult vr_ = (call);                                          \
+        if (vr_ != VK_SUCCESS)                                          \
+            return rt_vk_fail((d), (ctx), rt_vk_call_name(#call), vr_); \
+    } while (0)
+
+#endif

@@ -1,0 +1,466 @@
+/* manifest.c — reads the generator's manifest.json (docs/manifest.md). */
+#include "manifest.h"
+
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "frame.h"
+#include "util.h"
+
+/* ---- formats -------------------------------------------------------------- */
+
+static const struct {
+    const char *name;
+    int channels, depth, bytes;
+} formats[RT_FMT_COUNT] = {
+    [RT_FMT_RGBA32F] = {"rgba32f", 4, 0, 16},
+    [RT_FMT_RGBA16F] = {"rgba16f", 4, 0, 8},
+    [RT_FMT_R32F] = {"r32f", 1, 0, 4},
+    [RT_FMT_R16F] = {"r16f", 1, 0, 2},
+    [RT_FMT_D32F] = {"d32f", 1, 1, 4},
+};
+
+const char *rt_format_name(rt_format f)
+{
+    return (unsigned)f < RT_FMT_COUNT ? formats[f].name : "?";
+}
+
+int rt_format_from_name(const char *s, rt_format *out)
+{
+    for (int i = 0; i < RT_FMT_COUNT; i++)
+        if (s && !strcmp(s, formats[i].name)) {
+            *out = (rt_format)i;
+            return RS_OK;
+        }
+    return RS_ERR;
+}
+
+int rt_format_channels(rt_format f)
+{
+    return (unsigned)f < RT_FMT_COUNT ? formats[f].channels : 0;
+}
+
+int rt_format_is_depth(rt_format f)
+{
+    return (unsigned)f < RT_FMT_COUNT ? formats[f].depth : 0;
+}
+
+int rt_format_bytes(rt_format f)
+{
+    return (unsigned)f < RT_FMT_COUNT ? formats[f].bytes : 0;
+}
+
+/* ---- lookups ----------------------------------------------------------------- */
+
+int rt_manifest_pass(const rt_manifest *m, const char *name)
+{
+    for (int i = 0; i < m->n_passes; i++)
+        if (!strcmp(m->passes[i].name, name))
+            return i;
+    return -1;
+}
+
+int rt_manifest_attachment(const rt_pass_desc *p, const char *name)
+{
+    for (int i = 0; i < p->n_outputs; i++)
+        if (!strcmp(p->outputs[i].name, name))
+            return i;
+    return -1;
+}
+
+/* ---- loading ------------------------------------------------------------------ */
+
+typedef struct loader {
+    const char *dir;
+    char *mpath; /* DIR/manifest.json, for messages */
+} loader;
+
+static int bad(const loader *L, const char *what)
+{
+    rs_error("%s: %s", L->mpath, what);
+    return RS_ERR;
+}
+
+static const char *get_str(const cJSON *o, const char *key)
+{
+    const cJSON *it = cJSON_GetObjectItemCaseSensitive(o, key);
+    return cJSON_IsString(it) ? it->valuestring : NULL;
+}
+
+static int get_int(const cJSON *o, const char *key, int *out)
+{
+    const cJSON *it = cJSON_GetObjectItemCaseSensitive(o, key);
+    if (!cJSON_IsNumber(it) || it->valuedouble != floor(it->valuedouble))
+        return RS_ERR;
+    *out = (int)it->valuedouble;
+    return RS_OK;
+}
+
+static int get_bool(const cJSON *o, const char *key, int *out)
+{
+    const cJSON *it = cJSON_GetObjectItemCaseSensitive(o, key);
+    if (!cJSON_IsBool(it))
+        return RS_ERR;
+    *out = cJSON_IsTrue(it);
+    return RS_OK;
+}
+
+/* The float whose shortest text reads back as D (see rs_fmt_float). */
+static float json_float(double d)
+{
+    float f0 = (float)d;
+    float cand[3] = {f0, nextafterf(f0, -INFINITY), nextafterf(f0, INFINITY)};
+    for (int i = 0; i < 3; i++) {
+        char t[32];
+        if (isfinite(cand[i]) && strtod(rs_fmt_float(t, cand[i]), NULL) == d)
+            return cand[i];
+    }
+    return f0;
+}
+
+/* Reads a numeric array of exactly N entries into a malloc'd float array. */
+static int get_floats(const loader *L, const cJSON *o, const char *key, int n, float **out, const char *ctx)
+{
+    const cJSON *arr = cJSON_GetObjectItemCaseSensitive(o, key);
+    if (!cJSON_IsArray(arr) || cJSON_GetArraySize(arr) != n) {
+        rs_error("%s: %s.%s: want an array of %d numbers", L->mpath, ctx, key, n);
+        return RS_ERR;
+    }
+    float *a = malloc((size_t)(n > 0 ? n : 1) * sizeof *a);
+    if (!a)
+        abort();
+    int i = 0;
+    const cJSON *it;
+    cJSON_ArrayForEach(it, arr)
+    {
+        if (!cJSON_IsNumber(it)) {
+            free(a);
+            rs_error("%s: %s.%s[%d]: not a number", L->mpath, ctx, key, i);
+            return RS_ERR;
+        }
+        a[i++] = json_float(it->valuedouble);
+    }
+    *out = a;
+    return RS_OK;
+}
+
+static int load_pointset(const loader *L, const cJSON *sets, const char *name, rs_pointset *ps)
+{
+    const cJSON *o = cJSON_GetObjectItemCaseSensitive(sets, name);
+    char ctx[64];
+    snprintf(ctx, sizeof ctx, "sets.%s", name);
+    int n;
+    if (!cJSON_IsObject(o) || get_int(o, "count", &n) != RS_OK || n < 0 || n > 1 << 20) {
+        rs_error("%s: %s: want an object with a count", L->mpath, ctx);
+        return RS_ERR;
+    }
+    ps->n = n;
+    if (get_floats(L, o, "points", 2 * n, &ps->xy, ctx) != RS_OK)
+        return RS_ERR;
+    if (get_floats(L, o, "weights", n, &ps->w, ctx) != RS_OK)
+        return RS_ERR;
+    const cJSON *it;
+    if (cJSON_IsNumber(it = cJSON_GetObjectItemCaseSensitive(o, "rho")))
+        ps->rho = it->valuedouble;
+    if (cJSON_IsNumber(it = cJSON_GetObjectItemCaseSensitive(o, "d_min")))
+        ps->d_min = it->valuedouble;
+    if (cJSON_IsNumber(it = cJSON_GetObjectItemCaseSensitive(o, "max_r")))
+        ps->max_r = it->valuedouble;
+    const char *src = get_str(o, "source");
+    snprintf(ps->source, sizeof ps->source, "%s", src ? src : "");
+    return RS_OK;
+}
+
+static int load_sets(const loader *L, const cJSON *root, rs_bake *b)
+{
+    const cJSON *sets = cJSON_GetObjectItemCaseSensitive(root, "sets");
+    if (!cJSON_IsObject(sets))
+        return bad(L, "sets: missing");
+    if (load_pointset(L, sets, "rsm", &b->rsm) != RS_OK || load_pointset(L, sets, "pcss", &b->pcss) != RS_OK ||
+        load_pointset(L, sets, "blocker", &b->blocker) != RS_OK)
+        return RS_ERR;
+    const cJSON *k = cJSON_GetObjectItemCaseSensitive(sets, "ssao_kernel");
+    if (!cJSON_IsObject(k) || get_int(k, "count", &b->kernel_n) != RS_OK || b->kernel_n < 0 || b->kernel_n > 65536)
+        return bad(L, "sets.ssao_kernel: want an object with a count");
+    if (get_floats(L, k, "points", 3 * b->kernel_n, &b->kernel, "sets.ssao_kernel") != RS_OK)
+        return RS_ERR;
+    const cJSON *nz = cJSON_GetObjectItemCaseSensitive(sets, "ssao_noise");
+    if (!cJSON_IsObject(nz) || get_int(nz, "size", &b->noise_m) != RS_OK || b->noise_m < 0 || b->noise_m > 256)
+        return bad(L, "sets.ssao_noise: want an object with a size");
+    return get_floats(L, nz, "vectors", 2 * b->noise_m * b->noise_m, &b->noise, "sets.ssao_noise");
+}
+
+/* Reads DIR/REL, checks its hash; returns malloc'd bytes (NUL-terminated). */
+static void *load_checked(const loader *L, const char *rel, const char *want_hash, size_t *len)
+{
+    if (!rel || !want_hash) {
+        rs_error("%s: shader entry without a file or hash", L->mpath);
+        return NULL;
+    }
+    char *path = rs_path_join(L->dir, rel);
+    void *data = rs_read_file(path, len);
+    if (!data) {
+        free(path);
+        return NULL;
+    }
+    char hex[17];
+    rs_hex64(rs_hash64(data, *len, 0), hex);
+    if (strcmp(hex, want_hash) != 0) {
+        rs_error("%s: hash mismatch (tampered?)", path);
+        free(path);
+        free(data);
+        return NULL;
+    }
+    free(path);
+    return data;
+}
+
+static uint32_t *load_spv(const loader *L, const char *rel, const char *hash, size_t *words)
+{
+    size_t len = 0;
+    char *data = load_checked(L, rel, hash, &len);
+    if (!data)
+        return NULL;
+    if (len == 0 || len % 4 != 0) {
+        free(data);
+        rs_error("%s/%s: not a SPIR-V module (%zu bytes)", L->dir, rel, len);
+        return NULL;
+    }
+    uint32_t *w = malloc(len);
+    if (!w)
+        abort();
+    memcpy(w, data, len);
+    free(data);
+    *words = len / 4;
+    return w;
+}
+
+static int load_stage(const loader *L, const cJSON *shaders, const char *stage, const char *pass,
+                      rt_stage_code *code)
+{
+    const cJSON *o = cJSON_GetObjectItemCaseSensitive(shaders, stage);
+    const cJSON *h = cJSON_GetObjectItemCaseSensitive(o, "hashes");
+    if (!cJSON_IsObject(o) || !cJSON_IsObject(h)) {
+        rs_error("%s: pass '%s': shaders.%s missing", L->mpath, pass, stage);
+        return RS_ERR;
+    }
+    size_t len;
+    code->glsl = load_checked(L, get_str(o, "glsl"), get_str(h, "glsl"), &len);
+    if (!code->glsl)
+        return RS_ERR;
+    code->spv_vk = load_spv(L, get_str(o, "spv_vk"), get_str(h, "spv_vk"), &code->spv_vk_words);
+    if (!code->spv_vk)
+        return RS_ERR;
+    code->spv_gl = load_spv(L, get_str(o, "spv_gl"), get_str(h, "spv_gl"), &code->spv_gl_words);
+    if (!code->spv_gl)
+        return RS_ERR;
+    /* glsl410 (optional) is checked but not kept: rt_stage_code has no slot for it */
+    const char *g410 = get_str(o, "glsl410");
+    if (g410) {
+        void *t = load_checked(L, g410, get_str(h, "glsl410"), &len);
+        if (!t)
+            return RS_ERR;
+        free(t);
+    }
+    return RS_OK;
+}
+
+static int load_pass(const loader *L, rt_manifest *m, const cJSON *po, int index)
+{
+    rt_pass_desc *p = &m->passes[index];
+    const char *name = get_str(po, "name");
+    if (!name || strlen(name) >= sizeof p->name)
+        return bad(L, "passes[]: missing name");
+    snprintf(p->name, sizeof p->name, "%s", name);
+    const char *draw = get_str(po, "draw"), *size = get_str(po, "size");
+    if (draw && !strcmp(draw, "scene_light"))
+        p->draw = RT_DRAW_SCENE_LIGHT;
+    else if (draw && !strcmp(draw, "scene_camera"))
+        p->draw = RT_DRAW_SCENE_CAMERA;
+    else if (draw && !strcmp(draw, "fullscreen"))
+        p->draw = RT_DRAW_FULLSCREEN;
+    else {
+        rs_error("%s: pass '%s': draw=%s, want scene_light, scene_camera or fullscreen", L->mpath, name,
+                 draw ? draw : "(missing)");
+        return RS_ERR;
+    }
+    if (size && !strcmp(size, "rsm"))
+        p->size = RT_SIZE_RSM;
+    else if (size && !strcmp(size, "screen"))
+        p->size = RT_SIZE_SCREEN;
+    else {
+        rs_error("%s: pass '%s': size=%s, want rsm or screen", L->mpath, name, size ? size : "(missing)");
+        return RS_ERR;
+    }
+    if (get_bool(po, "uses_material", &p->uses_material) != RS_OK ||
+        get_bool(po, "uses_params", &p->uses_params) != RS_OK) {
+        rs_error("%s: pass '%s': uses_material/uses_params must be booleans", L->mpath, name);
+        return RS_ERR;
+    }
+    const cJSON *outs = cJSON_GetObjectItemCaseSensitive(po, "outputs");
+    if (!cJSON_IsArray(outs) || cJSON_GetArraySize(outs) > RT_MAX_ATTACHMENTS) {
+        rs_error("%s: pass '%s': outputs: want an array of at most %d", L->mpath, name, RT_MAX_ATTACHMENTS);
+        return RS_ERR;
+    }
+    const cJSON *it;
+    cJSON_ArrayForEach(it, outs)
+    {
+        rt_attachment_desc *a = &p->outputs[p->n_outputs];
+        const char *an = get_str(it, "name"), *fmt = get_str(it, "format");
+        if (!an || strlen(an) >= sizeof a->name || rt_format_from_name(fmt, &a->format) != RS_OK) {
+            rs_error("%s: pass '%s': output %d: format=%s, want rgba32f, rgba16f, r32f, r16f or d32f", L->mpath,
+                     name, p->n_outputs, fmt ? fmt : "(missing)");
+            return RS_ERR;
+        }
+        snprintf(a->name, sizeof a->name, "%s", an);
+        const cJSON *cl = cJSON_GetObjectItemCaseSensitive(it, "clear");
+        if (!cJSON_IsArray(cl) || cJSON_GetArraySize(cl) != 4) {
+            rs_error("%s: pass '%s': output '%s': clear: want 4 numbers", L->mpath, name, an);
+            return RS_ERR;
+        }
+        for (int c = 0; c < 4; c++) {
+            const cJSON *v = cJSON_GetArrayItem(cl, c);
+            a->clear[c] = cJSON_IsNumber(v) ? json_float(v->valuedouble) : 0.0f;
+        }
+        p->n_outputs++;
+    }
+    const cJSON *ins = cJSON_GetObjectItemCaseSensitive(po, "inputs");
+    if (!cJSON_IsArray(ins) || cJSON_GetArraySize(ins) > RT_MAX_INPUTS) {
+        rs_error("%s: pass '%s': inputs: want an array of at most %d", L->mpath, name, RT_MAX_INPUTS);
+        return RS_ERR;
+    }
+    cJSON_ArrayForEach(it, ins)
+    {
+        rt_input_desc *in = &p->inputs[p->n_inputs];
+        const char *src = get_str(it, "pass"), *att = get_str(it, "attachment"), *smp = get_str(it, "sampler");
+        int sp = -1;
+        for (int i = 0; src && i < index; i++)
+            if (!strcmp(m->passes[i].name, src))
+                sp = i;
+        int sa = sp >= 0 && att ? rt_manifest_attachment(&m->passes[sp], att) : -1;
+        if (get_int(it, "binding", &in->binding) != RS_OK || in->binding < RS_BINDING_FIRST_INPUT || sp < 0 ||
+            sa < 0 || !smp || strlen(smp) >= sizeof in->sampler) {
+            rs_error("%s: pass '%s': input %d: %s.%s is not an output of an earlier pass", L->mpath, name,
+                     p->n_inputs, src ? src : "?", att ? att : "?");
+            return RS_ERR;
+        }
+        in->pass = sp;
+        in->attachment = sa;
+        snprintf(in->sampler, sizeof in->sampler, "%s", smp);
+        p->n_inputs++;
+    }
+    const cJSON *sh = cJSON_GetObjectItemCaseSensitive(po, "shaders");
+    if (load_stage(L, sh, "vert", name, &p->vert) != RS_OK || load_stage(L, sh, "frag", name, &p->frag) != RS_OK)
+        return RS_ERR;
+    return RS_OK;
+}
+
+static int load_root(const loader *L, rt_manifest *m, const cJSON *root)
+{
+    if (!cJSON_IsObject(root))
+        return bad(L, "not a JSON object");
+    const char *ver = get_str(root, "generator_version");
+    if (!ver || strcmp(ver, RS_VERSION) != 0) {
+        rs_error("%s: generator_version=%s, want %s", L->mpath, ver ? ver : "(missing)", RS_VERSION);
+        return RS_ERR;
+    }
+    snprintf(m->generator_version, sizeof m->generator_version, "%s", ver);
+    const char *key = get_str(root, "variant_key");
+    if (!key || strlen(key) >= sizeof m->variant_key)
+        return bad(L, "variant_key: missing");
+    snprintf(m->variant_key, sizeof m->variant_key, "%s", key);
+    const char *mode = get_str(root, "mode");
+    if (mode && !strcmp(mode, "baked"))
+        m->dynamic = 0;
+    else if (mode && !strcmp(mode, "dynamic"))
+        m->dynamic = 1;
+    else {
+        rs_error("%s: mode=%s, want baked or dynamic", L->mpath, mode ? mode : "(missing)");
+        return RS_ERR;
+    }
+    rs_variant_defaults(&m->params);
+    const cJSON *params = cJSON_GetObjectItemCaseSensitive(root, "parameters");
+    if (rs_variant_from_json(&m->params, params, L->mpath) != RS_OK)
+        return RS_ERR;
+    if (load_sets(L, root, &m->sets) != RS_OK)
+        return RS_ERR;
+    const cJSON *passes = cJSON_GetObjectItemCaseSensitive(root, "passes");
+    if (!cJSON_IsArray(passes) || cJSON_GetArraySize(passes) < 1 || cJSON_GetArraySize(passes) > RT_MAX_PASSES) {
+        rs_error("%s: passes: want an array of 1..%d passes", L->mpath, RT_MAX_PASSES);
+        return RS_ERR;
+    }
+    const cJSON *po;
+    cJSON_ArrayForEach(po, passes)
+    {
+        int i = m->n_passes++;
+        if (load_pass(L, m, po, i) != RS_OK)
+            return RS_ERR;
+    }
+    const cJSON *pb = cJSON_GetObjectItemCaseSensitive(root, "params_blob");
+    if (m->dynamic) {
+        const char *file = get_str(pb, "file");
+        int size = 0;
+        if (!cJSON_IsObject(pb) || !file || get_int(pb, "size", &size) != RS_OK)
+            return bad(L, "params_blob: dynamic mode wants {file, size, hash}");
+        size_t len = 0;
+        m->params_blob = load_checked(L, file, get_str(pb, "hash"), &len);
+        if (!m->params_blob)
+            return RS_ERR;
+        if (len != (size_t)size) {
+            rs_error("%s/%s: %zu bytes, want %d", L->dir, file, len, size);
+            return RS_ERR;
+        }
+        m->params_blob_size = len;
+    }
+    return RS_OK;
+}
+
+int rt_manifest_load(const char *dir, rt_manifest *m)
+{
+    memset(m, 0, sizeof *m);
+    snprintf(m->dir, sizeof m->dir, "%s", dir);
+    loader L = {.dir = dir, .mpath = rs_path_join(dir, "manifest.json")};
+    size_t len = 0;
+    char *text = rs_read_file(L.mpath, &len);
+    if (!text) {
+        free(L.mpath);
+        return RS_ERR;
+    }
+    cJSON *root = cJSON_ParseWithLength(text, len);
+    free(text);
+    int rc;
+    if (!root) {
+        rc = bad(&L, "not valid JSON");
+    } else {
+        rc = load_root(&L, m, root);
+        cJSON_Delete(root);
+    }
+    free(L.mpath);
+    if (rc != RS_OK)
+        rt_manifest_free(m);
+    return rc;
+}
+
+static void free_stage(rt_stage_code *c)
+{
+    free(c->glsl);
+    free(c->spv_vk);
+    free(c->spv_gl);
+    memset(c, 0, sizeof *c);
+}
+
+void rt_manifest_free(rt_manifest *m)
+{
+    for (int i = 0; i < RT_MAX_PASSES; i++) {
+        free_stage(&m->passes[i].vert);
+        free_stage(&m->passes[i].frag);
+    }
+    rs_bake_free(&m->sets);
+    free(m->params_blob);
+    m->params_blob = NULL;
+    m->params_blob_size = 0;
+    m->n_passes = 0;
+}

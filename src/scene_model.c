@@ -1,0 +1,583 @@
+/* scene_model.c — one model file into the scene's flat arrays, via assimp's
+ * C API. Post-processing: triangulate, join identical vertices, smooth
+ * normals where the file has none, pre-transform (flattens the node tree into
+ * world space; each mesh keeps its name and gets one node of that name),
+ * sort by primitive type and validate (out-of-range indices become an error
+ * instead of a crash). Only triangles are kept. Output order is fixed by the
+ * file: materials in ascending assimp index, meshes in ascending index within
+ * a material, so the same file always gives the same bytes. */
+#include "mathx.h"
+#include "scene.h"
+#include "util.h"
+
+#include <assimp/cimport.h>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+/* ---- binary PLY pre-check --------------------------------------------- */
+/* assimp 5.2 reads past the end of a truncated binary PLY (it crashed on our
+ * fixture), so binary PLY bodies are walked here first; ASCII ones are left
+ * to assimp plus validation. Returns NULL if fine, else a reason. */
+
+static int ply_type_size(const char *t)
+{
+    static const struct {
+        const char *name;
+        int size;
+    } types[] = {
+        { "char", 1 },   { "uchar", 1 },  { "int8", 1 },    { "uint8", 1 },   { "short", 2 },
+        { "ushort", 2 }, { "int16", 2 },  { "uint16", 2 },  { "int", 4 },     { "uint", 4 },
+        { "int32", 4 },  { "uint32", 4 }, { "float", 4 },   { "float32", 4 }, { "double", 8 },
+        { "float64", 8 },
+    };
+    for (size_t i = 0; i < RS_COUNT(types); i++)
+        if (strcmp(types[i].name, t) == 0)
+            return types[i].size;
+    return 0;
+}
+
+static uint64_t ply_read_uint(const unsigned char *p, int size, int big)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < size; i++)
+        v |= (uint64_t)p[big ? size - 1 - i : i] << (8 * i);
+    return v;
+}
+
+#define PLY_MAX_PROPS 64
+#define PLY_MAX_ELEMS 16
+typedef struct ply_elem {
+    uint64_t count;
+    int n_props;
+    int size[PLY_MAX_PROPS];      /* scalar size, or list value size */
+    int count_size[PLY_MAX_PROPS]; /* list count size, 0 for scalars */
+} ply_elem;
+
+static const char *ply_check(const char *path)
+{
+    size_t len = 0;
+    unsigned char *d = (unsigned char *)rs_read_file_quiet(path, &len);
+    if (!d)
+        return NULL; /* assimp reports the unreadable file */
+    const char *why = NULL;
+    char *end = strstr((char *)d, "end_header");
+    if (strncmp((char *)d, "ply", 3) != 0 || !end) {
+        free(d);
+        return NULL; /* not our business: assimp says what is wrong */
+    }
+    int binary = strstr((char *)d, "format binary_") != NULL && strstr((char *)d, "format binary_") < end;
+    int big = binary && strstr((char *)d, "format binary_big_endian") != NULL;
+    if (!binary) {
+        free(d);
+        return NULL;
+    }
+    ply_elem el[PLY_MAX_ELEMS];
+    int n_el = 0;
+    *end = '\0';
+    char *save = NULL;
+    for (char *line = strtok_r((char *)d, "\r\n", &save); line && !why;
+         line = strtok_r(NULL, "\r\n", &save)) {
+        char a[64] = "", b[64] = "", c[64] = "", e[64] = "";
+        int n = sscanf(line, "%63s %63s %63s %63s", a, b, c, e);
+        if (n >= 3 && strcmp(a, "element") == 0) {
+            if (n_el == PLY_MAX_ELEMS) {
+                why = "binary PLY: too many elements";
+                break;
+            }
+            char *ep = NULL;
+            unsigned long long cnt = strtoull(c, &ep, 10);
+            if (*ep != '\0') {
+                why = "binary PLY: bad element count";
+                break;
+            }
+            el[n_el].count = cnt;
+            el[n_el].n_props = 0;
+            n_el++;
+        } else if (n >= 3 && strcmp(a, "property") == 0) {
+            if (n_el == 0 || el[n_el - 1].n_props == PLY_MAX_PROPS) {
+                why = "binary PLY: bad property";
+                break;
+            }
+            ply_elem *pe = &el[n_el - 1];
+            if (strcmp(b, "list") == 0) {
+                pe->count_size[pe->n_props] = ply_type_size(c);
+                pe->size[pe->n_props] = n >= 4 ? ply_type_size(e) : 0;
+                if (!pe->count_size[pe->n_props] || !pe->size[pe->n_props])
+                    why = "binary PLY: bad list property type";
+            } else {
+                pe->count_size[pe->n_props] = 0;
+                pe->size[pe->n_props] = ply_type_size(b);
+                if (!pe->size[pe->n_props])
+                    why = "binary PLY: bad property type";
+            }
+            pe->n_props++;
+        }
+    }
+    if (!why) {
+        size_t pos = (size_t)(end - (char *)d) + strlen("end_header");
+        if (pos < len && d[pos] == '\r')
+            pos++;
+        if (pos < len && d[pos] == '\n')
+            pos++;
+        for (int i = 0; i < n_el && !why; i++) {
+            for (uint64_t k = 0; k < el[i].count && !why; k++) {
+                for (int j = 0; j < el[i].n_props; j++) {
+                    if (el[i].count_size[j]) {
+                        if (len - pos < (size_t)el[i].count_size[j]) {
+                            why = "binary PLY: truncated";
+                            break;
+                        }
+                        uint64_t cnt = ply_read_uint(d + pos, el[i].count_size[j], big);
+                        pos += el[i].count_size[j];
+                        if (cnt > (len - pos) / (size_t)el[i].size[j]) {
+                            why = "binary PLY: truncated";
+                            break;
+                        }
+                        pos += cnt * el[i].size[j];
+                    } else {
+                        if (len - pos < (size_t)el[i].size[j]) {
+                            why = "binary PLY: truncated";
+                            break;
+                        }
+                        pos += el[i].size[j];
+                    }
+                }
+            }
+        }
+    }
+    free(d);
+    return why;
+}
+
+/* ---- texture file lookup ------------------------------------------------ */
+
+/* The entry of DIR whose name equals NAME ignoring case; the smallest such
+ * name in byte order when several do, so the choice is deterministic. */
+static char *find_ci(const char *dir, const char *name)
+{
+    DIR *dp = opendir(dir);
+    if (!dp)
+        return NULL;
+    char *best = NULL;
+    struct dirent *de;
+    while ((de = readdir(dp)) != NULL) {
+        if (strcasecmp(de->d_name, name) == 0 && (!best || strcmp(de->d_name, best) < 0)) {
+            free(best);
+            best = rs_strdup(de->d_name);
+        }
+    }
+    closedir(dp);
+    return best;
+}
+
+/* Resolves REL (relative to BASE, '\\' taken as '/') component by component,
+ * each first exactly and then ignoring letter case. NULL if not found. */
+static char *resolve_texture(const char *base, const char *rel)
+{
+    char *r = rs_strdup(rel);
+    for (char *p = r; *p; p++)
+        if (*p == '\\')
+            *p = '/';
+    char *cur = r[0] == '/' ? rs_strdup("/") : rs_strdup(base);
+    char *save = NULL;
+    for (char *comp = strtok_r(r, "/", &save); comp; comp = strtok_r(NULL, "/", &save)) {
+        if (strcmp(comp, ".") == 0)
+            continue;
+        char *next = rs_path_join(cur, comp);
+        if (!rs_file_exists(next) && strcmp(comp, "..") != 0) {
+            char *ci = find_ci(cur, comp);
+            free(next);
+            if (!ci) {
+                free(cur);
+                free(r);
+                return NULL;
+            }
+            next = rs_path_join(cur, ci);
+            free(ci);
+        }
+        free(cur);
+        cur = next;
+    }
+    free(r);
+    if (!rs_file_exists(cur) || rs_is_dir(cur)) {
+        free(cur);
+        return NULL;
+    }
+    return cur;
+}
+
+static void copy_str(char *dst, size_t cap, const char *src)
+{
+    size_t n = strlen(src);
+    if (n >= cap)
+        n = cap - 1;
+    memcpy(dst, src, n);
+    dst[n] = '\0';
+}
+
+/* ---- materials ------------------------------------------------------------ */
+
+static int get_color(const struct aiMaterial *m, const char *key, unsigned type, unsigned idx,
+                     float out[3])
+{
+    struct aiColor4D c;
+    if (aiGetMaterialColor(m, key, type, idx, &c) != aiReturn_SUCCESS)
+        return 0;
+    if (!isfinite(c.r) || !isfinite(c.g) || !isfinite(c.b))
+        return 0;
+    out[0] = c.r;
+    out[1] = c.g;
+    out[2] = c.b;
+    return 1;
+}
+
+/* Index of the texture for material M in S->texs (loaded on first use),
+ * or -1 (none, or a warning was printed). */
+static int material_texture(rs_scene *s, const struct aiScene *ai, const struct aiMaterial *m,
+                            const char *model_dir, const char *mat_name)
+{
+    struct aiString str;
+    if (aiGetMaterialTexture(m, aiTextureType_DIFFUSE, 0, &str, NULL, NULL, NULL, NULL, NULL,
+                             NULL) != aiReturn_SUCCESS &&
+        aiGetMaterialTexture(m, aiTextureType_BASE_COLOR, 0, &str, NULL, NULL, NULL, NULL, NULL,
+                             NULL) != aiReturn_SUCCESS)
+        return -1;
+    if (str.length == 0)
+        return -1;
+    char *key = NULL;
+    const struct aiTexture *emb = NULL;
+    if (str.data[0] == '*') {
+        char *ep = NULL;
+        long k = strtol(str.data + 1, &ep, 10);
+        if (*ep != '\0' || k < 0 || (unsigned long)k >= ai->mNumTextures) {
+            rs_warn("%s: material '%s': embedded texture %s missing; left untextured",
+                    s->model_path, mat_name, str.data);
+            return -1;
+        }
+        emb = ai->mTextures[k];
+        key = rs_sprintf("%s%s", s->model_path, str.data);
+    } else {
+        key = resolve_texture(model_dir, str.data);
+        if (!key) {
+            rs_warn("%s: material '%s': texture '%s' not found (also ignoring case); left "
+                    "untextured",
+                    s->model_path, mat_name, str.data);
+            return -1;
+        }
+    }
+    for (int i = 0; i < s->n_texs; i++) {
+        if (strcmp(s->texs[i].path, key) == 0) {
+            free(key);
+            return i;
+        }
+    }
+    rs_texture t;
+    int rc;
+    if (emb && emb->mHeight == 0) {
+        rc = rs_texture_load_memory(&t, key, emb->pcData, emb->mWidth);
+    } else if (emb) {
+        /* uncompressed aiTexel (b g r a), first row the top of the image */
+        size_t n = (size_t)emb->mWidth * emb->mHeight;
+        uint8_t *rgba = rs_malloc(n * 4);
+        for (size_t i = 0; i < n; i++) {
+            rgba[i * 4 + 0] = emb->pcData[i].r;
+            rgba[i * 4 + 1] = emb->pcData[i].g;
+            rgba[i * 4 + 2] = emb->pcData[i].b;
+            rgba[i * 4 + 3] = emb->pcData[i].a;
+        }
+        rc = rs_texture_from_rgba8(&t, key, rgba, (int)emb->mWidth, (int)emb->mHeight, 1);
+        free(rgba);
+    } else {
+        rc = rs_texture_load_file(&t, key);
+    }
+    free(key);
+    if (rc != RS_OK)
+        return -1;
+    s->texs = rs_realloc(s->texs, sizeof *s->texs * (s->n_texs + 1));
+    s->texs[s->n_texs] = t;
+    return s->n_texs++;
+}
+
+static void fill_material(rs_scene *s, const struct aiScene *ai, const struct aiMaterial *m,
+                          const char *model_dir, rs_material *out)
+{
+    memset(out, 0, sizeof *out);
+    struct aiString name;
+    if (aiGetMaterialString(m, AI_MATKEY_NAME, &name) == aiReturn_SUCCESS)
+        copy_str(out->name, sizeof out->name, name.data);
+    out->texture = -1;
+    /* assimp's stand-in when the file names no material */
+    if (out->name[0] == '\0' || strcmp(out->name, AI_DEFAULT_MATERIAL_NAME) == 0) {
+        out->kd[0] = out->kd[1] = out->kd[2] = 0.8f;
+        return;
+    }
+    if (!get_color(m, AI_MATKEY_COLOR_DIFFUSE, out->kd) &&
+        !get_color(m, AI_MATKEY_BASE_COLOR, out->kd))
+        out->kd[0] = out->kd[1] = out->kd[2] = 0.8f;
+    get_color(m, AI_MATKEY_COLOR_SPECULAR, out->ks);
+    get_color(m, AI_MATKEY_COLOR_EMISSIVE, out->ke);
+    float ns = 0.0f;
+    if (aiGetMaterialFloatArray(m, AI_MATKEY_SHININESS, &ns, NULL) == aiReturn_SUCCESS &&
+        isfinite(ns) && ns > 0.0f)
+        out->ns = ns;
+    out->texture = material_texture(s, ai, m, model_dir, out->name);
+}
+
+/* ---- hiding ----------------------------------------------------------------- */
+
+static int name_hidden(const rs_model_opts *o, const char *name, int *used)
+{
+    int hit = 0;
+    for (int i = 0; i < o->n_hide; i++) {
+        if (name[0] && strcasecmp(o->hide[i], name) == 0) {
+            used[i] = 1;
+            hit = 1;
+        }
+    }
+    return hit;
+}
+
+static void mark_nodes(const struct aiNode *n, const rs_model_opts *o, int *hidden, int *used)
+{
+    if (name_hidden(o, n->mName.data, used))
+        for (unsigned i = 0; i < n->mNumMeshes; i++)
+            hidden[n->mMeshes[i]] = 1;
+    for (unsigned i = 0; i < n->mNumChildren; i++)
+        mark_nodes(n->mChildren[i], o, hidden, used);
+}
+
+/* ---- the loader ----------------------------------------------------------- */
+
+static void to_world(const rs_model_opts *o, const struct aiVector3D *v, float scale, float out[3])
+{
+    float x = v->x, y = v->y, z = v->z;
+    if (o->up_z) {
+        out[0] = x * scale;
+        out[1] = z * scale;
+        out[2] = -y * scale;
+    } else {
+        out[0] = x * scale;
+        out[1] = y * scale;
+        out[2] = z * scale;
+    }
+}
+
+static int vec_ok(const float v[3])
+{
+    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
+}
+
+int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
+{
+    copy_str(s->model_path, sizeof s->model_path, o->path);
+    char ext[16];
+    rs_extension(o->path, ext, sizeof ext);
+    if (strcmp(ext, "ply") == 0) {
+        const char *why = ply_check(o->path);
+        if (why) {
+            rs_error("%s: cannot load: %s", o->path, why);
+            return RS_ERR;
+        }
+    }
+    unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                     aiProcess_GenSmoothNormals | aiProcess_PreTransformVertices |
+                     aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+    const struct aiScene *ai = aiImportFile(o->path, flags);
+    if (!ai) {
+        rs_error("%s: cannot load: %s", o->path, aiGetErrorString());
+        return RS_ERR;
+    }
+    if (!ai->mRootNode) {
+        aiReleaseImport(ai);
+        rs_error("%s: no triangles", o->path);
+        return RS_ERR;
+    }
+
+    unsigned nm = ai->mNumMeshes;
+    int *hidden = rs_calloc(nm ? nm : 1, sizeof *hidden);
+    int *used = rs_calloc(o->n_hide ? o->n_hide : 1, sizeof *used);
+    mark_nodes(ai->mRootNode, o, hidden, used);
+    for (unsigned i = 0; i < nm; i++) {
+        const struct aiMesh *m = ai->mMeshes[i];
+        struct aiString mn = { 0 };
+        if (m->mMaterialIndex < ai->mNumMaterials)
+            aiGetMaterialString(ai->mMaterials[m->mMaterialIndex], AI_MATKEY_NAME, &mn);
+        if (name_hidden(o, m->mName.data, used) | name_hidden(o, mn.data, used))
+            hidden[i] = 1;
+    }
+    for (int i = 0; i < o->n_hide; i++)
+        if (!used[i])
+            rs_warn("%s: hide = %s matches no mesh, node or material", o->path, o->hide[i]);
+    free(used);
+
+    /* Count what we may emit, to size the arrays once. */
+    size_t max_v = 0, max_i = 0;
+    for (unsigned i = 0; i < nm; i++) {
+        const struct aiMesh *m = ai->mMeshes[i];
+        if (!(m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || m->mMaterialIndex >= ai->mNumMaterials)
+            continue;
+        size_t tris = 0;
+        for (unsigned f = 0; f < m->mNumFaces; f++)
+            tris += m->mFaces[f].mNumIndices == 3;
+        if (hidden[i]) {
+            s->n_hidden_tris += (uint32_t)tris;
+            continue;
+        }
+        max_v += m->mNumVertices;
+        max_i += tris * 3;
+    }
+    if (max_i == 0 || max_v > UINT32_MAX || max_i > UINT32_MAX) {
+        free(hidden);
+        aiReleaseImport(ai);
+        rs_error("%s: no triangles%s", o->path,
+                 max_i ? " (too many)" : s->n_hidden_tris ? " left after hide" : "");
+        return RS_ERR;
+    }
+    s->verts = rs_malloc(max_v * sizeof *s->verts);
+    s->indices = rs_malloc(max_i * sizeof *s->indices);
+    unsigned char *bad_n = rs_calloc(max_v, 1);
+    char *model_dir = rs_dirname(o->path);
+    float scale = o->scale;
+
+    for (unsigned mat = 0; mat < ai->mNumMaterials; mat++) {
+        uint32_t first = s->n_indices;
+        for (unsigned i = 0; i < nm; i++) {
+            const struct aiMesh *m = ai->mMeshes[i];
+            if (hidden[i] || m->mMaterialIndex != mat || !(m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE))
+                continue;
+            uint32_t base = s->n_verts;
+            for (unsigned v = 0; v < m->mNumVertices; v++) {
+                rs_vertex *out = &s->verts[base + v];
+                to_world(o, &m->mVertices[v], scale, out->pos);
+                int nok = 0;
+                if (m->mNormals) {
+                    to_world(o, &m->mNormals[v], 1.0f, out->normal);
+                    double l = sqrt((double)out->normal[0] * out->normal[0] +
+                                    (double)out->normal[1] * out->normal[1] +
+                                    (double)out->normal[2] * out->normal[2]);
+                    if (isfinite(l) && l > 1e-20) {
+                        for (int k = 0; k < 3; k++)
+                            out->normal[k] = (float)(out->normal[k] / l);
+                        nok = 1;
+                    }
+                }
+                if (!nok) {
+                    bad_n[base + v] = 1;
+                    out->normal[0] = out->normal[1] = out->normal[2] = 0.0f;
+                }
+                if (m->mTextureCoords[0]) {
+                    out->uv[0] = m->mTextureCoords[0][v].x;
+                    out->uv[1] = m->mTextureCoords[0][v].y;
+                    if (!isfinite(out->uv[0]) || !isfinite(out->uv[1]))
+                        out->uv[0] = out->uv[1] = 0.0f;
+                } else {
+                    out->uv[0] = out->uv[1] = 0.0f;
+                }
+            }
+            s->n_verts += m->mNumVertices;
+            for (unsigned f = 0; f < m->mNumFaces; f++) {
+                const struct aiFace *fc = &m->mFaces[f];
+                if (fc->mNumIndices != 3)
+                    continue;
+                uint32_t t[3];
+                int ok = 1;
+                for (int k = 0; k < 3; k++) {
+                    ok &= fc->mIndices[k] < m->mNumVertices;
+                    t[k] = base + fc->mIndices[k];
+                }
+                if (!ok) {
+                    s->n_degenerate++;
+                    continue;
+                }
+                const float *p0 = s->verts[t[0]].pos, *p1 = s->verts[t[1]].pos,
+                            *p2 = s->verts[t[2]].pos;
+                if (!vec_ok(p0) || !vec_ok(p1) || !vec_ok(p2)) {
+                    s->n_degenerate++;
+                    continue;
+                }
+                double e1[3], e2[3], c[3];
+                for (int k = 0; k < 3; k++) {
+                    e1[k] = (double)p1[k] - p0[k];
+                    e2[k] = (double)p2[k] - p0[k];
+                }
+                c[0] = e1[1] * e2[2] - e1[2] * e2[1];
+                c[1] = e1[2] * e2[0] - e1[0] * e2[2];
+                c[2] = e1[0] * e2[1] - e1[1] * e2[0];
+                if (c[0] == 0.0 && c[1] == 0.0 && c[2] == 0.0) {
+                    s->n_degenerate++;
+                    continue;
+                }
+                /* vertices without a usable normal take the area-weighted
+                 * sum of their faces' normals */
+                for (int k = 0; k < 3; k++) {
+                    if (bad_n[t[k]])
+                        for (int j = 0; j < 3; j++)
+                            s->verts[t[k]].normal[j] += (float)c[j];
+                }
+                memcpy(&s->indices[s->n_indices], t, sizeof t);
+                s->n_indices += 3;
+            }
+        }
+        if (s->n_indices > first) {
+            s->draws = rs_realloc(s->draws, sizeof *s->draws * (s->n_draws + 1));
+            s->mats = rs_realloc(s->mats, sizeof *s->mats * (s->n_mats + 1));
+            fill_material(s, ai, ai->mMaterials[mat], model_dir, &s->mats[s->n_mats]);
+            s->draws[s->n_draws] = (rs_draw){ first, s->n_indices - first, s->n_mats };
+            s->n_draws++;
+            s->n_mats++;
+        }
+    }
+    free(model_dir);
+    free(hidden);
+    aiReleaseImport(ai);
+
+    for (uint32_t v = 0; v < s->n_verts; v++) {
+        if (!bad_n[v])
+            continue;
+        float *n = s->verts[v].normal;
+        rs_vec3_normalize(n);
+        if (!vec_ok(n) || (n[0] == 0.0f && n[1] == 0.0f && n[2] == 0.0f)) {
+            n[0] = 0.0f;
+            n[1] = 1.0f;
+            n[2] = 0.0f;
+        }
+    }
+    free(bad_n);
+
+    if (s->n_indices == 0) {
+        rs_error("%s: no triangles (all %u degenerate)", o->path, s->n_degenerate);
+        return RS_ERR; /* the caller frees the arrays */
+    }
+    for (int k = 0; k < 3; k++) {
+        s->bmin[k] = INFINITY;
+        s->bmax[k] = -INFINITY;
+    }
+    for (uint32_t i = 0; i < s->n_indices; i++) {
+        const float *p = s->verts[s->indices[i]].pos;
+        for (int k = 0; k < 3; k++) {
+            if (p[k] < s->bmin[k])
+                s->bmin[k] = p[k];
+            if (p[k] > s->bmax[k])
+                s->bmax[k] = p[k];
+        }
+    }
+    double d2 = 0.0;
+    for (int k = 0; k < 3; k++) {
+        s->center[k] = 0.5f * (s->bmin[k] + s->bmax[k]);
+        double e = (double)s->bmax[k] - s->bmin[k];
+        d2 += e * e;
+    }
+    s->radius = (float)(0.5 * sqrt(d2));
+    if (!(s->radius > 0.0f) || !isfinite(s->radius)) {
+        rs_error("%s: no triangles (bounding box is empty)", o->path);
+        return RS_ERR;
+    }
+    return RS_OK;
+}

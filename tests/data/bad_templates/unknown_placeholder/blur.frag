@@ -1,0 +1,31 @@
+#version 450 core
+// blur.frag - B x B box filter of the ao, offsets -floor(B/2) .. ceil(B/2)-1,
+// clamped to the image; rows (y) outer, columns (x) inner.
+#include "common.glsl"
+
+@PARAMS_BLOCK@
+@BLUR_SIZE@
+@NOT_A_PLACEHOLDER@
+
+@INPUTS@
+
+@OUTPUTS@
+
+void main()
+{
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    if (texelFetch(g_depth, px, 0).r == 1.0) {
+        out_ao = 1.0;
+        return;
+    }
+    ivec2 size = frame.screen.xy;
+    int lo = -(BLUR_SIZE / 2);
+    float sum = 0.0;
+    for (int y = 0; y < BLUR_SIZE; ++y) {
+        for (int x = 0; x < BLUR_SIZE; ++x) {
+            ivec2 p = clamp(px + ivec2(x + lo, y + lo), ivec2(0), size - 1);
+            sum += texelFetch(ssao_ao, p, 0).r;
+        }
+    }
+    out_ao = sum / float(BLUR_SIZE * BLUR_SIZE);
+}
