@@ -148,8 +148,12 @@ int gen_compile(const gen_compile_desc *d, uint32_t **words, size_t *n_words)
         rc = RS_OK;
         goto done;
     }
+    /* glslang 12 runs its SPIRV-Tools pipeline (dead-branch and dead-code
+     * elimination, local load/store, scalar replacement, redundancy
+     * elimination) only when optimize_size is set. */
     glslang_spv_options_t opt = {
         .disable_optimizer = d->optimize ? false : true,
+        .optimize_size = d->optimize ? true : false,
         .validate = false,
     };
     glslang_program_SPIRV_generate_with_options(prog, in.stage, &opt);

@@ -7,9 +7,10 @@
  *   GEN_TARGET_GL_GLSL  the GLSL is checked as desktop OpenGL GLSL (no SPIR-V kept)
  *   GEN_TARGET_VK_SPV   SPIR-V 1.3 for Vulkan 1.1, validated as SPV_ENV_VULKAN_1_1
  *   GEN_TARGET_GL_SPV   SPIR-V 1.0 for OpenGL 4.5 (GL_ARB_gl_spirv), SPV_ENV_OPENGL_4_5
- * -O (optimize): glslang runs SPIRV-Tools' performance passes while it
- * generates the module (this SPIRV-Tools release has no C optimizer API);
- * the result is validated again by us.
+ * -O (optimize): glslang runs its SPIRV-Tools optimizer pipeline while it
+ * generates the module (SPIRV-Tools 2023.1 has no C optimizer API, and
+ * glslang 12 runs the pipeline only with optimize_size); the result is
+ * validated again by us.
  *
  * Errors: one line "TEMPLATE:LINE: <glslang message> (variant KEY)" where
  * TEMPLATE:LINE is mapped back through the specializer's line map.

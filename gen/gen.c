@@ -323,6 +323,16 @@ static void cache_store(const char *cache, const char *key, const char *dir)
     free(entry);
 }
 
+/* Cache entries are KEY-BUILD: the variant key names the inputs, BUILD the
+ * generator binary, so a rebuilt rsmc never reuses another build's output. */
+static void build_id(char out[17])
+{
+    size_t len = 0;
+    char *exe = rs_read_file_quiet("/proc/self/exe", &len);
+    rs_hex64(exe ? rs_hash64(exe, len, 0) : 0, out);
+    free(exe);
+}
+
 /* ---- one variant ---------------------------------------------------------------- */
 
 typedef struct job {
@@ -335,6 +345,7 @@ typedef struct job {
 typedef struct pool {
     const gen_options *o;
     const char *cache;
+    const char *build_id; /* hash of this executable: a rebuilt generator misses the cache */
     const char *root;  /* staged output folder */
     job *jobs;
     int n_jobs;
@@ -344,6 +355,7 @@ typedef struct pool {
 
 static int run_job(const pool *p, job *j)
 {
+    char entry[64];
     rs_bake b;
     memset(&b, 0, sizeof b);
     if (rs_bake_build(&j->v, &b) != RS_OK)
@@ -352,13 +364,14 @@ static int run_job(const pool *p, job *j)
     char *dir = j->dir[0] ? rs_path_join(p->root, j->dir) : rs_strdup(p->root);
     if (rc == RS_OK)
         rc = rs_mkdir_p(dir);
-    if (rc == RS_OK && cache_fetch(p->cache, j->key, dir) != RS_OK) {
+    snprintf(entry, sizeof entry, "%s-%s", j->key, p->build_id);
+    if (rc == RS_OK && cache_fetch(p->cache, entry, dir) != RS_OK) {
         rs_remove_tree(dir);
         rc = rs_mkdir_p(dir);
         if (rc == RS_OK)
             rc = gen_write_variant(p->o, &j->v, &b, j->key, dir);
         if (rc == RS_OK)
-            cache_store(p->cache, j->key, dir);
+            cache_store(p->cache, entry, dir);
     }
     free(dir);
     rs_bake_free(&b);
@@ -516,7 +529,9 @@ static int gen_run(const gen_args *a)
     if (rc == RS_OK) {
         gen_options o = {.template_dir = tdir, .display = tdisp, .dynamic = a->dynamic,
                          .glsl410 = a->glsl410, .optimize = a->optimize};
-        pool p = {.o = &o, .cache = cache, .root = st.tmp_dir, .jobs = jobs, .n_jobs = n_jobs};
+        char bid[17];
+        build_id(bid);
+        pool p = {.o = &o, .cache = cache, .build_id = bid, .root = st.tmp_dir, .jobs = jobs, .n_jobs = n_jobs};
         rc = run_pool(&p);
         if (rc == RS_OK && a->n_sweeps)
             rc = write_index(a, jobs, combo, n_jobs, st.tmp_dir);

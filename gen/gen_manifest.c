@@ -234,6 +234,7 @@ static cJSON *pointset_json(const rs_pointset *ps)
     cJSON_AddNumberToObject(o, "d_min", ps->d_min);
     cJSON_AddNumberToObject(o, "max_r", ps->max_r);
     cJSON_AddStringToObject(o, "source", ps->source);
+    cJSON_AddNumberToObject(o, "seed", (double)ps->seed);
     return o;
 }
 

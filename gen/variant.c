@@ -415,6 +415,7 @@ typedef struct ini_ctx {
     FILE *f;
     int line;          /* line the reader returned last (1-based) */
     int long_line;     /* first line longer than inih's buffer, or 0 */
+    int max_line;      /* longest line that fits (characters, without the newline) */
     int err_line;      /* line of the first handler error, or 0 */
     char err[2048];
 } ini_ctx;
@@ -424,17 +425,20 @@ typedef struct ini_ctx {
 static char *ini_reader_fn(char *str, int num, void *stream)
 {
     ini_ctx *c = stream;
+    c->max_line = num - 2;
     if (!fgets(str, num, c->f))
         return NULL;
     c->line++;
     size_t n = strlen(str);
-    if (n > 0 && str[n - 1] != '\n' && !feof(c->f)) {
-        /* the line does not fit: skip the rest and report it */
-        int ch;
-        while ((ch = fgetc(c->f)) != EOF && ch != '\n') {
+    if (n > 0 && str[n - 1] != '\n') {
+        int ch = fgetc(c->f);
+        if (ch != EOF && ch != '\n') {
+            /* the line does not fit: skip the rest and report it */
+            while ((ch = fgetc(c->f)) != EOF && ch != '\n') {
+            }
+            if (!c->long_line)
+                c->long_line = c->line;
         }
-        if (!c->long_line)
-            c->long_line = c->line;
     }
     return str;
 }
@@ -447,7 +451,8 @@ static int ini_handler_fn(void *user, const char *section, const char *name, con
     char origin[RS_PATH_MAX + 32];
     snprintf(origin, sizeof origin, "%s:%d", c->path, c->line);
     if (c->long_line == c->line) {
-        snprintf(c->err, sizeof c->err, "%s: line too long", origin);
+        snprintf(c->err, sizeof c->err, "%s: line too long, want at most %d characters", origin,
+                 c->max_line);
         c->err_line = c->line;
         return 1;
     }
@@ -489,7 +494,8 @@ int rs_variant_load_ini(rs_variant *v, const char *path)
     }
     if (c.long_line && (!c.err_line || c.long_line < c.err_line) &&
         (!syntax_line || c.long_line <= syntax_line)) {
-        rs_error("%s:%d: line too long", path, c.long_line);
+        rs_error("%s:%d: line too long, want at most %d characters", path, c.long_line,
+                 c.max_line);
         return RS_ERR;
     }
     if (syntax_line && (!c.err_line || syntax_line < c.err_line)) {

@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "backend.h"
+#include "compile.h" /* gen_validate_spv */
 #include "util.h"
 
 typedef struct gl_pass {
@@ -52,6 +53,17 @@ struct rt_device {
 
 /* ---- errors ---------------------------------------------------------------- */
 
+/* Turns a driver log into one line: newlines to spaces, no trailing blanks. */
+static void one_line(char *s)
+{
+    for (char *q = s; *q; q++)
+        if (*q == '\n' || *q == '\r' || *q == '\t')
+            *q = ' ';
+    size_t n = strlen(s);
+    while (n > 0 && s[n - 1] == ' ')
+        s[--n] = 0;
+}
+
 static void GLAPIENTRY debug_cb(GLenum source, GLenum type, GLuint id, GLenum severity, GLsizei length,
                                 const GLchar *message, const void *user)
 {
@@ -61,13 +73,7 @@ static void GLAPIENTRY debug_cb(GLenum source, GLenum type, GLuint id, GLenum se
     if (type != GL_DEBUG_TYPE_ERROR && severity != GL_DEBUG_SEVERITY_HIGH)
         return;
     snprintf(dev->err, sizeof dev->err, "%s", message);
-    /* one line: the message may end with a newline */
-    for (char *p = dev->err; *p; p++)
-        if (*p == '\n' || *p == '\r')
-            *p = ' ';
-    size_t n = strlen(dev->err);
-    while (n > 0 && dev->err[n - 1] == ' ')
-        dev->err[--n] = 0;
+    one_line(dev->err);
 }
 
 /* Checks the debug log and glGetError; WHAT names the pass or step. */
@@ -122,6 +128,19 @@ static GLuint compile_stage(rt_device *dev, const rt_pass_desc *p, GLenum type, 
             glDeleteShader(sh);
             return 0;
         }
+        /* Mesa does not validate GL SPIR-V (invalid modules are undefined
+         * behaviour and can crash the linker), so validate first. */
+        char *msg = NULL;
+        if (gen_validate_spv(GEN_TARGET_GL_SPV, c->spv_gl, c->spv_gl_words, &msg) != RS_OK) {
+            char line[512];
+            snprintf(line, sizeof line, "%s", msg ? msg : "validation failed");
+            one_line(line);
+            rs_error("%s: pass '%s': %s shader: invalid SPIR-V: %s", dev->bname, p->name, sname, line);
+            free(msg);
+            glDeleteShader(sh);
+            return 0;
+        }
+        free(msg);
         glShaderBinary(1, &sh, GL_SHADER_BINARY_FORMAT_SPIR_V_ARB, c->spv_gl,
                        (GLsizei)(c->spv_gl_words * sizeof(uint32_t)));
         p_specialize(sh, "main", 0, NULL, NULL);
@@ -140,9 +159,7 @@ static GLuint compile_stage(rt_device *dev, const rt_pass_desc *p, GLenum type, 
     if (!okc) {
         char log[1024] = "";
         glGetShaderInfoLog(sh, sizeof log, NULL, log);
-        for (char *q = log; *q; q++)
-            if (*q == '\n' || *q == '\r')
-                *q = ' ';
+        one_line(log);
         rs_error("%s: pass '%s': %s shader: %s", dev->bname, p->name, sname,
                  log[0] ? log : "compile failed (no log)");
         glDeleteShader(sh);
@@ -175,9 +192,7 @@ static GLuint make_program(rt_device *dev, const rt_pass_desc *p)
     if (!okl) {
         char log[1024] = "";
         glGetProgramInfoLog(prog, sizeof log, NULL, log);
-        for (char *q = log; *q; q++)
-            if (*q == '\n' || *q == '\r')
-                *q = ' ';
+        one_line(log);
         rs_error("%s: pass '%s': link: %s", dev->bname, p->name, log[0] ? log : "failed (no log)");
         glDeleteProgram(prog);
         dev->err[0] = 0;
@@ -615,9 +630,17 @@ static int gl_read(rt_device *dev, int pass, int attachment, float *dst)
     const rt_pass_desc *p = &dev->m->passes[pass];
     const gl_pass *gp = &dev->pass[pass];
     rt_format f = p->outputs[attachment].format;
-    size_t n = (size_t)gp->w * (size_t)gp->h * (size_t)rt_format_channels(f) * sizeof(float);
+    /* In bands of rows: a whole 16384^2 RGBA32F image overflows GLsizei. */
+    size_t row = (size_t)gp->w * (size_t)rt_format_channels(f);
+    int band = (int)((256u << 20) / (row * sizeof(float)));
+    if (band < 1)
+        band = 1;
     glPixelStorei(GL_PACK_ALIGNMENT, 4);
-    glGetTextureImage(gp->tex[attachment], 0, fmt_client(f), GL_FLOAT, (GLsizei)n, dst);
+    for (int y = 0; y < gp->h; y += band) {
+        int rows = gp->h - y < band ? gp->h - y : band;
+        glGetTextureSubImage(gp->tex[attachment], 0, 0, y, 0, gp->w, rows, 1, fmt_client(f), GL_FLOAT,
+                             (GLsizei)(row * (size_t)rows * sizeof(float)), dst + row * (size_t)y);
+    }
     char what[96];
     snprintf(what, sizeof what, "pass '%s': read '%s'", p->name, p->outputs[attachment].name);
     return check_gl(dev, what);

@@ -19,7 +19,9 @@
 #include "scene.h"
 #include "util.h"
 
-#define RUN_MAX_SIZE 65536 /* sanity bound; the driver's limit is checked after create */
+/* Sanity bound only: the real limit is the driver's (GL_MAX_TEXTURE_SIZE,
+ * maxImageDimension2D), checked by create and again after it. */
+#define RUN_MAX_SIZE 1048576
 #define RUN_MAX_FRAMES 100000
 #define OVERVIEW_PANEL 256
 

@@ -17,6 +17,7 @@
  * layout and back. The viewport is (0, 0, w, h) with no y flip, so image
  * row 0 holds NDC y = -1, the memory order of backend.h, same as GL.
  */
+#define _GNU_SOURCE /* dl_iterate_phdr, RTLD_NODELETE */
 #define VK_NO_PROTOTYPES
 #include <vulkan/vulkan.h>
 

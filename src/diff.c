@@ -1,5 +1,21 @@
 /* diff.c — `rsmc diff RUN_A RUN_B`: attachment-by-attachment comparison of two
- * run folders with typed tolerances (see diffcore.h for the metrics). */
+ * run folders with typed tolerances (see diffcore.h for the metrics).
+ *
+ *   rsmc diff RUN_A RUN_B [-o DIR] [--tolerances FILE.ini] [--same]
+ *
+ * Compares every attachment of every pass image (PASS.exr) found in either
+ * folder: the five passes in pipeline order, then any other *.exr by name.
+ * A pass or attachment missing on one side, or differing in size or channel
+ * count, is a failing row naming it. Prints one table row per attachment and
+ * the last line "diff: N attachments, N within tolerance, N over".
+ * --tolerances FILE.ini overrides the defaults below (tests/data/tolerances.ini).
+ * --same is the determinism gate: every value must be bit-identical (two runs
+ * of the same backend, variant and scene); any difference is reported as
+ * nondeterminism and exits 1.
+ * -o DIR (staged): heat/PASS.ATT.png (error / tolerance), img/{A,B}.PASS.ATT.png
+ * previews, diff.json (every metric) and a self-contained report.html.
+ * Exit: 0 all within tolerance, 1 some over (or missing), 2 bad input
+ * (missing run folder, unreadable EXR, bad tolerance file). */
 #include <assert.h>
 #include <dirent.h>
 #include <float.h>
@@ -211,17 +227,18 @@ double rs_position_extent(const rs_layer *l)
     return d > 0 ? d : 1.0;
 }
 
+/* Angle between a.xyz and b.xyz in degrees; atan2 of |a x b| and a . b
+ * stays accurate for tiny angles (acos of a rounded cosine does not). */
 static double angle_deg(const float *a, const float *b)
 {
-    double la = sqrt((double)a[0] * a[0] + (double)a[1] * a[1] + (double)a[2] * a[2]);
-    double lb = sqrt((double)b[0] * b[0] + (double)b[1] * b[1] + (double)b[2] * b[2]);
+    double ax = a[0], ay = a[1], az = a[2], bx = b[0], by = b[1], bz = b[2];
+    double la = sqrt(ax * ax + ay * ay + az * az), lb = sqrt(bx * bx + by * by + bz * bz);
     if (la == 0 && lb == 0)
         return 0;
     if (la == 0 || lb == 0)
         return 180;
-    double c = ((double)a[0] * b[0] + (double)a[1] * b[1] + (double)a[2] * b[2]) / (la * lb);
-    c = c > 1 ? 1 : c < -1 ? -1 : c;
-    return acos(c) * (180.0 / M_PI);
+    double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;
+    return atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz) * (180.0 / M_PI);
 }
 
 void rs_diff_layers(const rs_layer *a, const rs_layer *b, rs_tol_kind kind, rs_tol tol,
@@ -453,6 +470,20 @@ static void fmt_sci(char *buf, size_t cap, double v)
         snprintf(buf, cap, "%.3g", v);
 }
 
+typedef struct chan_label {
+    char s[4];
+} chan_label;
+
+static chan_label chan_name(int channels, rs_tol_kind kind, int c)
+{
+    chan_label n = {"?"};
+    if (channels == 1)
+        snprintf(n.s, sizeof(n.s), "%s", kind == RS_KIND_DEPTH ? "Z" : "Y");
+    else if (c < 4)
+        snprintf(n.s, sizeof(n.s), "%c", "RGBA"[c]);
+    return n;
+}
+
 static const char *status_word(const rs_diff_row *r, int same)
 {
     if (r->status == RS_ROW_WITHIN)
@@ -462,8 +493,8 @@ static const char *status_word(const rs_diff_row *r, int same)
 
 void rs_diff_print_table(FILE *f, const rs_diff_result *r)
 {
-    fprintf(f, "%-9s %-9s %10s %10s %8s %7s %-14s %s\n", "pass", "attach", "max abs", "rmse",
-            "psnr", "fail%", "worst x,y", "result");
+    fprintf(f, "%-9s %-9s %10s %10s %8s %7s %-10s %-26s %s\n", "pass", "attach", "max abs", "rmse",
+            "psnr", "fail%", "worst x,y", "worst ch: A / B", "result");
     for (int i = 0; i < r->n_rows; i++) {
         const rs_diff_row *row = &r->rows[i];
         if (row->status == RS_ROW_MISSING || row->status == RS_ROW_MISMATCH) {
@@ -479,8 +510,16 @@ void rs_diff_print_table(FILE *f, const rs_diff_result *r)
         else
             snprintf(ps, sizeof(ps), "%.1f", m->psnr);
         snprintf(worst, sizeof(worst), "%d,%d", m->worst_x, m->worst_y);
-        fprintf(f, "%-9s %-9s %10s %10s %8s %7.3f %-14s %s\n", row->pass, row->att, ma, rm, ps,
-                100.0 * m->fail_frac, worst, status_word(row, r->same));
+        /* the channel that differs most at the worst pixel, both values */
+        int wc = 0;
+        for (int c = 1; c < m->channels && c < 4; c++)
+            if (fabsf(m->worst_a[c] - m->worst_b[c]) > fabsf(m->worst_a[wc] - m->worst_b[wc]))
+                wc = c;
+        const chan_label cn = chan_name(m->channels, row->kind, wc);
+        char vals[64];
+        snprintf(vals, sizeof(vals), "%s: %.6g / %.6g", cn.s, m->worst_a[wc], m->worst_b[wc]);
+        fprintf(f, "%-9s %-9s %10s %10s %8s %7.3f %-10s %-26s %s\n", row->pass, row->att, ma, rm, ps,
+                100.0 * m->fail_frac, worst, vals, status_word(row, r->same));
     }
 }
 
@@ -621,18 +660,21 @@ static int diff_pass(rs_diff_result *r, int *cap, const pass_img *pa, const pass
     }
     qsort(names, (size_t)n_names, sizeof(names[0]), cmp_att);
     for (int i = 0; i < n_names; i++) {
-        const rs_layer *la = find_layer(pa, names[i]), *lb = find_layer(pb, names[i]);
+        char att[64];
+        memcpy(att, names[i], sizeof(att));
+        att[sizeof(att) - 1] = 0;
+        const rs_layer *la = find_layer(pa, att), *lb = find_layer(pb, att);
         memset(&row, 0, sizeof(row));
         snprintf(row.pass, sizeof(row.pass), "%s", pa->name);
-        snprintf(row.att, sizeof(row.att), "%s", names[i]);
-        row.kind = rs_tol_kind_of(names[i]);
-        row.tol = r->same ? (rs_tol){0, 0} : rs_tol_for(tol, pa->name, names[i]);
+        snprintf(row.att, sizeof(row.att), "%s", att);
+        row.kind = rs_tol_kind_of(att);
+        row.tol = r->same ? (rs_tol){0, 0} : rs_tol_for(tol, pa->name, att);
         const rs_layer *ls[2] = {la, lb};
         for (int s = 0; s < 2 && stage_dir; s++) {
             if (!ls[s])
                 continue;
             char rel[160];
-            snprintf(rel, sizeof(rel), "img/%s.%s.%s.png", s ? "B" : "A", pa->name, names[i]);
+            snprintf(rel, sizeof(rel), "img/%s.%s.%s.png", s ? "B" : "A", pa->name, att);
             char *p = rs_path_join(stage_dir, rel);
             int rc = write_preview(p, ls[s]);
             free(p);
@@ -643,15 +685,15 @@ static int diff_pass(rs_diff_result *r, int *cap, const pass_img *pa, const pass
         if (!la || !lb) {
             row.status = RS_ROW_MISSING;
             snprintf(row.note, sizeof(row.note), "attachment %s.%s missing in run %s", pa->name,
-                     names[i], la ? r->label_b : r->label_a);
+                     att, la ? r->label_b : r->label_a);
         } else if (la->w != lb->w || la->h != lb->h) {
             row.status = RS_ROW_MISMATCH;
             snprintf(row.note, sizeof(row.note), "attachment %s.%s: size %dx%d vs %dx%d", pa->name,
-                     names[i], la->w, la->h, lb->w, lb->h);
+                     att, la->w, la->h, lb->w, lb->h);
         } else if (la->channels != lb->channels) {
             row.status = RS_ROW_MISMATCH;
             snprintf(row.note, sizeof(row.note), "attachment %s.%s: %d channels vs %d", pa->name,
-                     names[i], la->channels, lb->channels);
+                     att, la->channels, lb->channels);
         } else {
             float *err = rs_malloc(sizeof(float) * (size_t)la->w * la->h);
             rs_diff_layers(la, lb, row.kind, row.tol, 0, &row.m, err);
@@ -660,7 +702,7 @@ static int diff_pass(rs_diff_result *r, int *cap, const pass_img *pa, const pass
             row.status = row.m.within ? RS_ROW_WITHIN : RS_ROW_OVER;
             int rc = RS_OK;
             if (stage_dir) {
-                snprintf(row.heat, sizeof(row.heat), "heat/%s.%s.png", pa->name, names[i]);
+                snprintf(row.heat, sizeof(row.heat), "heat/%s.%s.png", pa->name, att);
                 char *p = rs_path_join(stage_dir, row.heat);
                 rc = write_heat(p, err, la->w, la->h);
                 free(p);
@@ -819,6 +861,7 @@ int diff_main(int argc, char **argv)
         return RS_EXIT_BAD_INPUT;
     }
     rs_diff_print_table(stdout, &r);
+    printf("(psnr peak = max |A| per attachment, 1 if A is all zero; x,y from the top-left)\n");
     if (r.first_diverging[0])
         printf("first diverging pass: %s\n", r.first_diverging);
     if (same)

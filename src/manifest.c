@@ -169,6 +169,9 @@ static int load_pointset(const loader *L, const cJSON *sets, const char *name, r
         ps->d_min = it->valuedouble;
     if (cJSON_IsNumber(it = cJSON_GetObjectItemCaseSensitive(o, "max_r")))
         ps->max_r = it->valuedouble;
+    if (cJSON_IsNumber(it = cJSON_GetObjectItemCaseSensitive(o, "seed")) && it->valuedouble >= 0 &&
+        it->valuedouble <= 4294967295.0)
+        ps->seed = (uint32_t)it->valuedouble;
     const char *src = get_str(o, "source");
     snprintf(ps->source, sizeof ps->source, "%s", src ? src : "");
     return RS_OK;

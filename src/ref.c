@@ -5,7 +5,20 @@
  * The maths follows SPEC §3 and docs/DESIGN.md, and the order of operations
  * of templates/ssao.frag, blur.frag and lighting.frag (float maths, same
  * summation order) so that the remaining differences are the GPU's rounding
- * and half-float outputs. */
+ * and half-float outputs.
+ *
+ *   rsmc ref RUN [-o DIR] [--full | --samples N] [--seed S] [--tolerances FILE.ini]
+ *
+ * Reads RUN/run.json ("shaders", "scene"), the manifest (baked parameters and
+ * sets) and RUN's own rsm/gbuffer/ssao/blur/lighting EXRs; recomputes ssao
+ * from the G-buffer, blur from RUN's ssao and lighting from RUN's blur,
+ * G-buffer and RSM (so errors do not compound), and compares each with
+ * RUN's GPU output by diff's metrics. Every pixel when w*h <= 256*256 or
+ * --full, else N pixels (default 4096) drawn with seed S (default 1).
+ * Last line "ref: ssao PASS|FAIL (max abs X) blur ... lighting ...".
+ * -o DIR (staged): ssao.exr blur.exr lighting.exr (the CPU values; sampled
+ * mode: sampled pixels only, others 0), img/ previews, heat/ maps (full
+ * mode), ref.json and report.html. Exit 0 / 1 / 2 as diff. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -293,20 +306,28 @@ void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const
 
 /* ------------------------------------------------------------------ command */
 
-/* Provisional tolerances of `rsmc ref` (CPU vs GPU). ssao and lighting sit
- * behind comparisons (an SSAO sample at q == s.z + bias, a shadow lookup at
- * z_r - bias == depth) that float rounding can flip; one flipped SSAO sample
- * moves ao by up to 1/K (0.02 at K = 48), so a few pixels may exceed and a
- * small fraction is allowed. blur is a plain average of the same inputs: only
- * the R16F output rounding remains (< 5e-4 for ao <= 1). */
+/* Tolerances of `rsmc ref` (CPU vs GPU), measured 2026-12-14 with the
+ * default and seed variants (pcss/pcf/hard, uniform weights, ssao.power 2,
+ * kernel 16, blur 5) on Cornell box 160x160 and 512x512, bunny, sponza and
+ * conference room 256x256, gl, vk and gl-spirv (llvmpipe / lavapipe):
+ *   ssao max abs 4.9e-4, blur 4.7e-4, lighting 1.95e-3 everywhere, i.e. the
+ *   half-float rounding of the R16F / RGBA16F outputs (half ulp at 1 and at
+ *   4..8), except sponza on vk: one SSAO sample flipping at q == s.z + bias
+ *   on 0.003 % of the pixels (max abs 0.0208 = 1/K, K = 48).
+ * Hence: ao 0.005 absolute (10 half-ulps at 1) with 0.1 % of pixels allowed
+ * to exceed it (sample flips); blur is a plain average of the same inputs,
+ * 0.002 and no failing pixel; colour 0.02 absolute (covers half rounding up
+ * to values of 32) with 0.1 % allowed (shadow-lookup flips at
+ * z_r - bias == depth). --tolerances overrides, sections [ao] [color]
+ * [ssao.ao] [blur.ao] [lighting.color]. */
 static void ref_tol_defaults(rs_tol_table *t)
 {
     rs_tol_defaults(t);
-    t->kind[RS_KIND_AO] = (rs_tol){0.02, 0.01};
-    t->kind[RS_KIND_COLOR] = (rs_tol){0.02, 0.01};
+    t->kind[RS_KIND_AO] = (rs_tol){0.005, 0.001};
+    t->kind[RS_KIND_COLOR] = (rs_tol){0.02, 0.001};
     t->n_over = 1;
     snprintf(t->over[0].name, sizeof(t->over[0].name), "blur.ao");
-    t->over[0].tol = (rs_tol){1e-3, 0.0};
+    t->over[0].tol = (rs_tol){0.002, 0.0};
     t->over[0].has_value = t->over[0].has_fraction = 1;
 }
 
@@ -556,6 +577,26 @@ static int load_state(const char *run, ref_state *s)
     return RS_OK;
 }
 
+/* The uniforms are recomputed from the scene file; if it (or the scene
+ * loader) changed since the run, R, k and the camera may no longer match.
+ * The G-buffer's lightpos is the light matrix applied to the position, so
+ * recomputing it checks the light matrix (and so the scene) cheaply. */
+static double lightpos_mismatch(const ref_state *s, const rs_frame_ubo *f)
+{
+    double worst = 0;
+    long npix = (long)s->w * s->h, step = npix / 4096 + 1;
+    for (long i = 0; i < npix; i += step) {
+        if (s->g_depth[i] == 1.0f || s->g_lp[i * 4 + 3] < 0.5f)
+            continue;
+        float c[4];
+        mat_point(f->light_view_proj, s->g_pos + i * 4, c);
+        float want[3] = {(c[0] / c[3]) * 0.5f + 0.5f, (c[1] / c[3]) * 0.5f + 0.5f, c[2] / c[3]};
+        for (int k = 0; k < 3; k++)
+            worst = fmax(worst, fabs((double)want[k] - s->g_lp[i * 4 + k]));
+    }
+    return worst;
+}
+
 enum { P_SSAO = 0, P_BLUR, P_LIGHT, P_COUNT };
 static const char *const ref_pass[P_COUNT] = {"ssao", "blur", "lighting"};
 static const char *const ref_att[P_COUNT] = {"ao", "ao", "color"};
@@ -597,6 +638,11 @@ int ref_main(int argc, char **argv)
     const long npix = (long)w * h;
     rs_frame_ubo f;
     rs_ref_frame_fill(&s.sc, &s.m.params, w, h, &f);
+    double lp_err = lightpos_mismatch(&s, &f);
+    if (lp_err > 1e-3)
+        rs_warn("%s: gbuffer lightpos differs by %.3g from the light matrix of %s: the scene or the "
+                "scene loader changed since the run, the recomputed uniforms may not match",
+                a.run, lp_err, s.scene);
     rs_ref_inputs in = {.w = w, .h = h, .g_position = s.g_pos, .g_normal = s.g_nrm, .g_albedo = s.g_alb,
                         .g_lightpos = s.g_lp, .g_emissive = s.g_em, .g_depth = s.g_depth,
                         .rsm_size = s.rsm, .r_position = s.r_pos, .r_normal = s.r_nrm, .r_flux = s.r_flux,

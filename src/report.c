@@ -87,7 +87,11 @@ static void metrics_table(rs_buf *b, const rs_diff_result *r, const char *pass)
 {
     rs_buf_puts(b, "<table><tr><th>attachment</th><th>kind</th><th>tolerance</th><th>max abs</th>"
                    "<th>RMSE</th><th>PSNR dB (peak)</th><th>max error</th><th>fail %</th>"
-                   "<th>worst x,y</th><th>A value</th><th>B value</th><th>result</th></tr>\n");
+                   "<th>worst x,y</th><th>");
+    esc(b, r->label_a);
+    rs_buf_puts(b, " value</th><th>");
+    esc(b, r->label_b);
+    rs_buf_puts(b, " value</th><th>result</th></tr>\n");
     for (int i = 0; i < r->n_rows; i++) {
         const rs_diff_row *row = &r->rows[i];
         if (strcmp(row->pass, pass))

@@ -169,8 +169,12 @@ static int ini_handler_fn(void *user, const char *section, const char *name, con
         return 1; /* one error line only; inih keeps reading */
     char key[160];
     snprintf(key, sizeof key, "%s.%s", section, name);
-    if (st->line_too_long)
-        INI_FAIL(st, key, "...", "line longer than %d characters", INI_MAX_LINE - 2);
+    if (st->line_too_long) {
+        rs_error("%s:%d: line longer than %d characters", st->file, st->line_too_long,
+                 INI_MAX_LINE - 2);
+        st->failed = 1;
+        return 0;
+    }
     int known_section = 0, k = -1;
     for (int i = 0; i < K_COUNT; i++) {
         if (strcmp(keys[i].section, section) == 0) {

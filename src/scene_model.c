@@ -11,6 +11,7 @@
 #include "util.h"
 
 #include <assimp/cimport.h>
+#include <assimp/config.h>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -389,7 +390,13 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
     unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                      aiProcess_GenSmoothNormals | aiProcess_PreTransformVertices |
                      aiProcess_SortByPType | aiProcess_ValidateDataStructure;
-    const struct aiScene *ai = aiImportFile(o->path, flags);
+    /* Generated normals smooth only across edges under 60 degrees, so the
+     * boxes of the Cornell box and the furniture of the conference room keep
+     * their hard edges (assimp's default, 175, rounds a cube into a ball). */
+    struct aiPropertyStore *props = aiCreatePropertyStore();
+    aiSetImportPropertyFloat(props, AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
+    const struct aiScene *ai = aiImportFileExWithProperties(o->path, flags, NULL, props);
+    aiReleasePropertyStore(props);
     if (!ai) {
         rs_error("%s: cannot load: %s", o->path, aiGetErrorString());
         return RS_ERR;

@@ -47,7 +47,10 @@ void main()
             if (q >= s.z + SSAO_BIAS)
                 occlusion += smoothstep(0.0, 1.0, SSAO_RADIUS / abs(P.z - q));
         }
-        out_ao = pow(1.0 - occlusion / float(SSAO_KERNEL_SIZE), SSAO_POWER);
+        float ao = 1.0 - occlusion / float(SSAO_KERNEL_SIZE);
+        // pow(x, 1.0) is folded to x when baked but not at run time: keep
+        // baked and dynamic bit-identical
+        out_ao = SSAO_POWER == 1.0 ? ao : pow(ao, SSAO_POWER);
         return;
     }
 #endif

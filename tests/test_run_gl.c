@@ -140,9 +140,9 @@ static void t_pcss_shadow(void **state)
     const char *ron = render(be, 0, on), *roff = render(be, 2, off);
     rc_shadow s;
     assert_int_equal(rc_shadow_behind_box(ron, roff, &s), RS_OK);
-    print_message("# %s: PCSS: floor behind tall box (%d px) luminance %.4f (off) -> %.4f (on), ratio %.3f; "
+    print_message("# %s: PCSS: floor behind the boxes from the light (%d px, %d behind the tall box) luminance %.4f (off) -> %.4f (on), ratio %.3f; "
                   "lit floor (%d px) %.4f -> %.4f, ratio %.3f\n",
-                  be, s.n_shadow, s.shadow_off, s.shadow_on, s.shadow_on / s.shadow_off, s.n_lit, s.lit_off,
+                  be, s.n_shadow, s.n_tall, s.shadow_off, s.shadow_on, s.shadow_on / s.shadow_off, s.n_lit, s.lit_off,
                   s.lit_on, s.lit_on / s.lit_off);
     assert_true(s.n_shadow > 50 && s.n_lit > 50);
     assert_true(s.shadow_on < 0.6 * s.shadow_off);

@@ -218,6 +218,21 @@ static void test_cornell_ini(void **state)
             high += s.verts[s.indices[i + k]].pos[1] > 1.97f;
         assert_true(high < 3);
     }
+    /* generated normals keep the boxes' hard edges: every corner's normal is
+     * its flat face's normal (not smoothed across the 90 degree edges) */
+    for (uint32_t i = 0; i < s.n_indices; i += 3) {
+        const float *a = s.verts[s.indices[i]].pos, *b = s.verts[s.indices[i + 1]].pos,
+                    *c = s.verts[s.indices[i + 2]].pos;
+        float e1[3], e2[3], fn[3];
+        for (int k = 0; k < 3; k++) {
+            e1[k] = b[k] - a[k];
+            e2[k] = c[k] - a[k];
+        }
+        rs_vec3_cross(e1, e2, fn);
+        rs_vec3_normalize(fn);
+        for (int k = 0; k < 3; k++)
+            assert_true(rs_vec3_dot(fn, s.verts[s.indices[i + k]].normal) > 0.999f);
+    }
     const rs_material *red = find_mat(&s, "leftWall");
     assert_non_null(red);
     assert_float_equal(red->kd[0], 0.63f, 1e-6f);
@@ -229,7 +244,7 @@ static void test_cornell_ini(void **state)
     assert_non_null(green);
     assert_float_equal(green->kd[1], 0.45f, 1e-6f);
 
-    float d[3] = { -0.25f, -1.0f, 0.15f };
+    float d[3] = { -0.4f, -1.0f, 0.15f };
     rs_vec3_normalize(d);
     for (int k = 0; k < 3; k++)
         assert_float_equal(s.light_dir[k], d[k], 1e-6f);
@@ -242,8 +257,8 @@ static void test_cornell_ini(void **state)
 
     /* The lighting the scene was chosen for (see cornell.ini): the red wall
      * and the floor face the light, the green and back walls do not; the
-     * tall box throws a shadow onto floor that the camera sees; most of the
-     * floor is lit. */
+     * tall box throws a shadow onto floor that the camera sees; over 40 % of
+     * the floor is lit. */
     float L[3] = { -d[0], -d[1], -d[2] };
     int floor = find_mat_index(&s, "floor"), tall = find_mat_index(&s, "tallBox");
     int rightw = find_mat_index(&s, "rightWall"), leftw = find_mat_index(&s, "leftWall");
@@ -254,17 +269,12 @@ static void test_cornell_ini(void **state)
         float c = rs_vec3_dot(n, L);
         if (dr->material == floor)
             assert_true(c > 0.8f);
-        /* smooth normals of a flat quad are its face normal; OBJ winding
-         * makes some walls face out of the box, so compare |cos| and check
-         * the side from the light's direction below */
-        if (dr->material == rightw || dr->material == leftw)
-            assert_float_equal(fabsf(c), fabsf(L[0]), 0.02f);
-        if (dr->material == backw)
-            assert_float_equal(fabsf(c), fabsf(L[2]), 0.02f);
+        /* the walls face into the box: red +x, green -x, back +z */
+        if (dr->material == leftw)
+            assert_true(c > 0.2f); /* the red wall is lit */
+        if (dr->material == rightw || dr->material == backw)
+            assert_true(c < 0.0f); /* green and back walls get bounce only */
     }
-    /* inward normals: red wall +x, green wall -x, back wall +z; L = -d */
-    assert_true(L[0] > 0.2f);  /* red wall lit */
-    assert_true(L[2] < 0.0f);  /* back wall (and green wall) not */
     int lit = 0, tall_shadow = 0, seen_shadow = 0, total = 0;
     for (float x = -0.95f; x <= 0.95f; x += 0.05f) {
         for (float z = -1.0f; z <= 0.95f; z += 0.05f) {
@@ -289,10 +299,60 @@ static void test_cornell_ini(void **state)
     print_message("# cornell floor: %d samples, %d lit, %d in the tall box's shadow, %d of "
                   "those visible from the camera\n",
                   total, lit, tall_shadow, seen_shadow);
-    assert_true(lit > total / 2);
+    assert_true(lit * 10 > total * 4); /* the walls shade strips along two sides */
     assert_true(tall_shadow > total / 20);
     assert_true(seen_shadow > 10);
     rs_scene_free(&s);
+}
+
+/* What hide matches in the Cornell box (assimp 5.2, after pre-transform):
+ * mesh names floor ceiling backWall rightWall leftWall shortBox shortBox
+ * light (the tall box's faces follow "usemtl tallBox" without a "g" line, so
+ * its mesh keeps the name shortBox), node names = mesh names, materials
+ * leftWall rightWall floor ceiling backWall shortBox tallBox light. */
+static void test_cornell_hide(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *hide;
+        uint32_t tris;
+        const char *gone;
+    } cases[] = {
+        { "tallBox", 24, "tallBox" },       /* material only */
+        { "leftWall", 34, "leftWall" },     /* not the short box after it */
+        { "shortBox", 12, "tallBox" },      /* mesh name: both boxes */
+        { "CEILING", 34, "ceiling" },       /* letter case ignored */
+        { "floor, light", 32, "floor" },    /* commas separate too */
+    };
+    for (size_t i = 0; i < RS_COUNT(cases); i++) {
+        char *ini = rs_sprintf("[model]\npath = %s/%s\nhide = %s\n", g_root, CORNELL_OBJ,
+                               cases[i].hide);
+        char *p = tmp_file("hide.ini", ini);
+        rs_scene s;
+        assert_int_equal(rs_scene_load(p, &s), RS_OK);
+        check_invariants(&s);
+        assert_int_equal(s.n_indices / 3, cases[i].tris);
+        assert_int_equal(s.n_hidden_tris, 36 - cases[i].tris);
+        assert_null(find_mat(&s, cases[i].gone));
+        rs_scene_free(&s);
+        free(p);
+        free(ini);
+    }
+    /* a name that matches nothing is a warning, not an error */
+    char *ini = rs_sprintf("[model]\npath = %s/%s\nhide = nosuchgroup\n", g_root, CORNELL_OBJ);
+    char *p = tmp_file("hide.ini", ini);
+    rs_scene s;
+    capture_begin();
+    int rc = rs_scene_load(p, &s);
+    char *err = capture_end();
+    assert_int_equal(rc, RS_OK);
+    assert_non_null(strstr(err, "warning"));
+    assert_non_null(strstr(err, "nosuchgroup"));
+    assert_int_equal(s.n_indices / 3, 36);
+    rs_scene_free(&s);
+    free(err);
+    free(p);
+    free(ini);
 }
 
 /* ---- framing, light matrix ---------------------------------------------------- */
@@ -660,6 +720,11 @@ static void expect_error(const char *path, int line, const char *want)
     expect_error_in(path, NULL, line, want);
 }
 
+#define LONG_LINE                                                                          \
+    "0123456789012345678901234567890123456789012345678901234567890123456789012345678901234" \
+    "5678901234567890123456789012345678901234567890123456789012345678901234567890123456789" \
+    "0123456789012345678901234567890123456789"
+
 static void test_bad_ini(void **state)
 {
     (void)state;
@@ -692,6 +757,8 @@ static void test_bad_ini(void **state)
         { "path = other.obj\n", 3, "duplicate key (first given on line 2)" },
         { "\n\n[camera]\nthis line has no equals sign\n", 6, "cannot parse line" },
         { "[camera]\n  fov = 1e3\n", 4, "camera.fov=1e3:" }, /* indented: still a key */
+        { "; " LONG_LINE "\n[camera]\nfov = 30\n", 3, "line longer than 198" },
+        { "[camera]\nfov = 30\n; " LONG_LINE "\n", 5, "line longer than 198" },
     };
     for (size_t i = 0; i < RS_COUNT(cases); i++) {
         char *ini = rs_sprintf("[model]\npath = %s/%s\n%s", g_root, CORNELL_OBJ, cases[i].body);
@@ -870,6 +937,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_cornell_bare),
         cmocka_unit_test(test_cornell_ini),
+        cmocka_unit_test(test_cornell_hide),
         cmocka_unit_test(test_bare_framing),
         cmocka_unit_test(test_light_extents),
         cmocka_unit_test(test_up_z_scale),

@@ -223,13 +223,14 @@ static int rc_color_bleed(const char *run_on, const char *run_off, rc_bleed *b)
     return RS_OK;
 }
 
-/* Shadows: floor pixels whose light-space texel in the RSM sees the tall
- * box well above the floor (so they lie behind it from the light) versus
- * floor pixels whose texel sees the floor itself (lit). Mean luminance of
- * the lighting with shadows ON and OFF in both. */
+/* Shadows: floor pixels whose light-space texel in the RSM sees one of the
+ * boxes well above the floor (so they lie behind it from the light, whatever
+ * the light direction) versus floor pixels whose texel sees the floor itself
+ * away from any shadow edge (lit). Mean luminance of the lighting with
+ * shadows ON and OFF in both; n_tall counts shadow pixels behind the tall box. */
 typedef struct rc_shadow {
     double shadow_on, shadow_off, lit_on, lit_off;
-    int n_shadow, n_lit;
+    int n_shadow, n_lit, n_tall;
 } rc_shadow;
 
 static int rc_shadow_behind_box(const char *run_on, const char *run_off, rc_shadow *s)
@@ -266,8 +267,10 @@ static int rc_shadow_behind_box(const char *run_on, const char *run_off, rc_shad
             float rd = rc_px(rdep, tx, fy)[0];
             const float *a = rc_px(con, x, y), *b = rc_px(coff, x, y);
             double lum_on = (a[0] + a[1] + a[2]) / 3.0, lum_off = (b[0] + b[1] + b[2]) / 3.0;
-            int on_box = rp[1] > 0.2f && rp[0] > -0.75f && rp[0] < 0.08f && rp[2] > -0.7f && rp[2] < 0.12f;
-            if (on_box && rd < l[2] - 0.02f) {
+            int on_tall = rp[1] > 0.2f && rp[0] > -0.75f && rp[0] < 0.08f && rp[2] > -0.7f && rp[2] < 0.12f;
+            int on_short = rp[1] > 0.2f && rp[0] > -0.09f && rp[0] < 0.74f && rp[2] > -0.04f && rp[2] < 0.79f;
+            if ((on_tall || on_short) && rd < l[2] - 0.02f) {
+                s->n_tall += on_tall;
                 son += lum_on;
                 soff += lum_off;
                 s->n_shadow++;
@@ -302,9 +305,9 @@ static int rc_shadow_behind_box(const char *run_on, const char *run_off, rc_shad
     return RS_OK;
 }
 
-/* SSAO: mean ao (PASS = "ssao" or "blur") on the floor along the back wall
- * (floor-wall corner, away from the boxes) and on open floor (front left,
- * >= 0.3 from the left wall and the tall box). */
+/* SSAO: mean ao (PASS = "ssao" or "blur") on the floor along the walls
+ * (floor-wall corners: within 0.08 of the left, right or back wall) and on
+ * open floor (front left, >= 0.3 from the left wall and the tall box). */
 typedef struct rc_ao {
     double corner, open;
     int n_corner, n_open;
@@ -320,10 +323,21 @@ static int rc_ao_corner(const char *run, const char *pass, rc_ao *o)
         rc_free(&g);
         return RS_ERR;
     }
-    const rc_region corner = {{0.15f, -0.05f, -1.1f}, {0.9f, 0.05f, -0.96f}, {0, 1, 0}, 0.9f, 0};
+    const rc_region corners[3] = {
+        {{-1.1f, -0.05f, -0.9f}, {-0.94f, 0.05f, 0.95f}, {0, 1, 0}, 0.9f, 0}, /* left wall */
+        {{0.92f, -0.05f, -0.9f}, {1.1f, 0.05f, 0.95f}, {0, 1, 0}, 0.9f, 0},   /* right wall */
+        {{-1.1f, -0.05f, -1.1f}, {1.1f, 0.05f, -0.96f}, {0, 1, 0}, 0.9f, 0},  /* back wall */
+    };
     const rc_region open = {{-0.72f, -0.05f, 0.4f}, {-0.3f, 0.05f, 0.95f}, {0, 1, 0}, 0.9f, 0};
     const rs_layer *ao = rc_layer(&a, "ao");
-    o->n_corner = rc_region_mean(&g, &corner, ao, 0, &o->corner);
+    double sum = 0;
+    for (int i = 0; i < 3; i++) {
+        double m;
+        int n = rc_region_mean(&g, &corners[i], ao, 0, &m);
+        sum += m * n;
+        o->n_corner += n;
+    }
+    o->corner = o->n_corner ? sum / o->n_corner : 0;
     o->n_open = rc_region_mean(&g, &open, ao, 0, &o->open);
     rc_free(&g);
     rc_free(&a);

@@ -1,0 +1,349 @@
+/* test_compile.c — every pass specializes, compiles and validates for the
+ * three targets (GL GLSL, Vulkan SPIR-V, GL SPIR-V) over a variant matrix;
+ * the manifest reads back (rt_manifest_load) with the right passes, formats,
+ * inputs, sets and code; tampering and version mismatches are caught. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <cmocka.h>
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "bake.h"
+#include "compile.h"
+#include "gen_manifest.h"
+#include "manifest.h"
+#include "util.h"
+#include "variant.h"
+
+static char tdir[1024];
+static char tmp_root[256];
+
+static int setup(void **state)
+{
+    (void)state;
+    const char *root = getenv("ROOT");
+    snprintf(tdir, sizeof tdir, "%s/templates", root ? root : ".");
+    snprintf(tmp_root, sizeof tmp_root, "/tmp/rsmc-test-compile.XXXXXX");
+    if (!mkdtemp(tmp_root))
+        return -1;
+    gen_compile_init();
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    rs_remove_tree(tmp_root);
+    return 0;
+}
+
+/* Generates V into a fresh folder NAME under tmp_root; returns its path. */
+static char *gen_into(const char *name, const rs_variant *v, const gen_options *o, char key[17])
+{
+    rs_bake b;
+    memset(&b, 0, sizeof b);
+    assert_int_equal(rs_bake_build(v, &b), RS_OK);
+    assert_int_equal(gen_variant_key(o, v, &b, key), RS_OK);
+    char *dir = rs_path_join(tmp_root, name);
+    rs_remove_tree(dir);
+    assert_int_equal(rs_mkdir_p(dir), RS_OK);
+    int rc = gen_write_variant(o, v, &b, key, dir);
+    rs_bake_free(&b);
+    assert_int_equal(rc, RS_OK);
+    return dir;
+}
+
+/* Does the SPIR-V module hold an OpConstant (float) with these bits? */
+static int spv_has_float_constant(const uint32_t *w, size_t n, float f)
+{
+    uint32_t bits;
+    memcpy(&bits, &f, sizeof bits);
+    for (size_t i = 5; i < n;) {
+        uint32_t op = w[i] & 0xffff, len = w[i] >> 16;
+        if (len == 0)
+            break;
+        if (op == 43 /* OpConstant */ && len == 4 && w[i + 3] == bits)
+            return 1;
+        i += len;
+    }
+    return 0;
+}
+
+static void check_manifest(const char *dir, const rs_variant *v, const gen_options *o, const char *key)
+{
+    rt_manifest m;
+    assert_int_equal(rt_manifest_load(dir, &m), RS_OK);
+    assert_string_equal(m.variant_key, key);
+    assert_string_equal(m.generator_version, RS_VERSION);
+    assert_int_equal(m.dynamic, o->dynamic);
+    assert_int_equal(m.n_passes, 5);
+    const char *names[5] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
+    for (int i = 0; i < 5; i++) {
+        assert_string_equal(m.passes[i].name, names[i]);
+        assert_int_equal(rt_manifest_pass(&m, names[i]), i);
+        assert_non_null(m.passes[i].vert.glsl);
+        assert_non_null(m.passes[i].frag.glsl);
+        assert_true(m.passes[i].vert.spv_vk_words > 5 && m.passes[i].frag.spv_gl_words > 5);
+        assert_int_equal(m.passes[i].vert.spv_vk[0], 0x07230203);
+        assert_int_equal(m.passes[i].frag.spv_gl[0], 0x07230203);
+        assert_int_equal(gen_validate_spv(GEN_TARGET_VK_SPV, m.passes[i].frag.spv_vk, m.passes[i].frag.spv_vk_words,
+                                          NULL),
+                         RS_OK);
+        assert_int_equal(gen_validate_spv(GEN_TARGET_GL_SPV, m.passes[i].frag.spv_gl, m.passes[i].frag.spv_gl_words,
+                                          NULL),
+                         RS_OK);
+        assert_int_equal(m.passes[i].uses_params, o->dynamic && i >= 2);
+        assert_non_null(strstr(m.passes[i].frag.glsl, key));
+    }
+    /* fullscreen vertex shader: gl_VertexID for GL */
+    assert_non_null(strstr(m.passes[2].vert.glsl, "gl_VertexID"));
+    /* formats and inputs as docs/manifest.md */
+    const rt_pass_desc *rsm = &m.passes[0], *gb = &m.passes[1], *li = &m.passes[4];
+    assert_int_equal(rsm->draw, RT_DRAW_SCENE_LIGHT);
+    assert_int_equal(rsm->size, RT_SIZE_RSM);
+    assert_int_equal(gb->draw, RT_DRAW_SCENE_CAMERA);
+    assert_int_equal(rsm->n_outputs, 4);
+    assert_int_equal(gb->n_outputs, 6);
+    assert_int_equal(rsm->outputs[0].format, RT_FMT_RGBA32F);
+    assert_int_equal(rsm->outputs[3].format, RT_FMT_D32F);
+    assert_true(rsm->outputs[3].clear[0] == 1.0f);
+    assert_int_equal(rt_manifest_attachment(gb, "emissive"), 4);
+    assert_int_equal(gb->outputs[3].format, RT_FMT_RGBA32F);
+    assert_int_equal(m.passes[2].outputs[0].format, RT_FMT_R16F);
+    assert_true(m.passes[2].outputs[0].clear[0] == 1.0f);
+    assert_int_equal(li->outputs[0].format, RT_FMT_RGBA16F);
+    assert_int_equal(li->n_inputs, 11);
+    assert_int_equal(li->inputs[0].binding, 4);
+    assert_int_equal(li->inputs[10].binding, 14);
+    assert_int_equal(li->inputs[10].pass, 3);
+    assert_int_equal(li->inputs[9].pass, 0);
+    assert_int_equal(li->inputs[9].attachment, 3);
+    assert_string_equal(li->inputs[6].sampler, "rsm_position");
+    assert_int_equal(m.passes[3].inputs[0].pass, 2);
+    /* sets and parameters came back exactly */
+    rs_bake b;
+    memset(&b, 0, sizeof b);
+    assert_int_equal(rs_bake_build(v, &b), RS_OK);
+    assert_int_equal(m.sets.rsm.n, b.rsm.n);
+    assert_memory_equal(m.sets.rsm.xy, b.rsm.xy, 2 * sizeof(float) * (size_t)b.rsm.n);
+    assert_memory_equal(m.sets.rsm.w, b.rsm.w, sizeof(float) * (size_t)b.rsm.n);
+    assert_memory_equal(m.sets.blocker.xy, b.blocker.xy, 2 * sizeof(float) * (size_t)b.blocker.n);
+    assert_int_equal(m.sets.kernel_n, b.kernel_n);
+    assert_memory_equal(m.sets.kernel, b.kernel, 3 * sizeof(float) * (size_t)b.kernel_n);
+    assert_memory_equal(m.sets.noise, b.noise, 2 * sizeof(float) * (size_t)(b.noise_m * b.noise_m));
+    assert_int_equal(m.params.rsm_samples, v->rsm_samples);
+    assert_true(m.params.rsm_radius == v->rsm_radius);
+    assert_int_equal(m.params.pcss_mode, v->pcss_mode);
+    if (o->dynamic) {
+        assert_int_equal(m.params_blob_size, GEN_PARAMS_SIZE);
+        uint8_t *want = gen_params_blob(v, &b);
+        assert_memory_equal(m.params_blob, want, GEN_PARAMS_SIZE);
+        free(want);
+        int32_t n;
+        memcpy(&n, (uint8_t *)m.params_blob + 4, 4);
+        assert_int_equal(n, b.rsm.n);
+        float x;
+        memcpy(&x, (uint8_t *)m.params_blob + 6224, 4);
+        assert_true(x == b.rsm.xy[0]);
+    } else {
+        assert_null(m.params_blob);
+        /* baked literals reach the module bit for bit (unoptimized build) */
+        if (!o->optimize && v->rsm_enabled) {
+            for (int i = 0; i < 2 * b.rsm.n; i++)
+                assert_true(spv_has_float_constant(li->frag.spv_vk, li->frag.spv_vk_words, b.rsm.xy[i]));
+        }
+    }
+    rs_bake_free(&b);
+    rt_manifest_free(&m);
+}
+
+typedef struct matrix_case {
+    const char *name;
+    const char *sets[8];
+    int dynamic, glsl410, optimize;
+} matrix_case;
+
+static const matrix_case cases[] = {
+    {"seed", {NULL}, 0, 0, 0},
+    {"min", {"rsm.samples=1", "pcss.samples=1", "pcss.blocker_samples=1", "ssao.kernel=1", "ssao.noise=1",
+             "blur.size=1"}, 0, 0, 0},
+    {"max", {"rsm.samples=1024", "pcss.samples=1024", "pcss.blocker_samples=1024", "ssao.kernel=256",
+             "ssao.noise=16", "blur.size=15"}, 0, 0, 0},
+    {"rsm_off", {"rsm.enabled=false"}, 0, 0, 0},
+    {"ssao_off", {"ssao.enabled=false"}, 0, 0, 0},
+    {"pcf", {"pcss.mode=pcf"}, 0, 0, 0},
+    {"hard", {"pcss.mode=hard"}, 0, 0, 0},
+    {"off", {"pcss.mode=off"}, 0, 0, 0},
+    {"uniform", {"rsm.weighting=uniform"}, 0, 0, 0},
+    {"glsl410", {"rsm.samples=64"}, 0, 1, 0},
+    {"optimized", {"rsm.samples=64", "pcss.mode=pcf"}, 0, 0, 1},
+    {"dynamic", {NULL}, 1, 0, 0},
+    {"dynamic_max", {"rsm.samples=1024", "ssao.kernel=256", "ssao.noise=16"}, 1, 0, 0},
+};
+
+static void test_matrix(void **state)
+{
+    (void)state;
+    for (size_t c = 0; c < RS_COUNT(cases); c++) {
+        rs_variant v;
+        rs_variant_defaults(&v);
+        for (int i = 0; cases[c].sets[i]; i++)
+            assert_int_equal(rs_variant_set_kv(&v, cases[c].sets[i], "--set"), RS_OK);
+        assert_int_equal(rs_variant_validate(&v), RS_OK);
+        gen_options o = {.template_dir = tdir, .display = "templates", .dynamic = cases[c].dynamic,
+                         .glsl410 = cases[c].glsl410, .optimize = cases[c].optimize};
+        char key[17];
+        double t0 = rs_now();
+        char *dir = gen_into(cases[c].name, &v, &o, key);
+        printf("# %-12s %s %.2fs\n", cases[c].name, key, rs_now() - t0);
+        check_manifest(dir, &v, &o, key);
+        if (cases[c].glsl410) {
+            char *p = rs_path_join(dir, "glsl410/lighting.frag");
+            char *t = rs_read_file(p, NULL);
+            assert_non_null(t);
+            assert_non_null(strstr(t, "#version 410 core"));
+            assert_null(strstr(t, "binding"));
+            free(t);
+            free(p);
+        }
+        free(dir);
+    }
+}
+
+static void test_keys_and_determinism(void **state)
+{
+    (void)state;
+    rs_variant v;
+    rs_variant_defaults(&v);
+    gen_options o = {.template_dir = tdir, .display = "templates"};
+    char k1[17], k2[17], k3[17], k4[17];
+    char *d1 = gen_into("det1", &v, &o, k1);
+    char *d2 = gen_into("det2", &v, &o, k2);
+    assert_string_equal(k1, k2);
+    const char *files[] = {"manifest.json", "glsl/lighting.frag", "spv/vk/ssao.frag.spv", "spv/gl/rsm.vert.spv"};
+    for (size_t i = 0; i < RS_COUNT(files); i++) {
+        char *p1 = rs_path_join(d1, files[i]), *p2 = rs_path_join(d2, files[i]);
+        size_t n1, n2;
+        char *a = rs_read_file(p1, &n1), *b = rs_read_file(p2, &n2);
+        assert_non_null(a);
+        assert_non_null(b);
+        assert_int_equal(n1, n2);
+        assert_memory_equal(a, b, n1);
+        free(a);
+        free(b);
+        free(p1);
+        free(p2);
+    }
+    /* mode and parameters change the key */
+    rs_bake b;
+    memset(&b, 0, sizeof b);
+    assert_int_equal(rs_bake_build(&v, &b), RS_OK);
+    o.dynamic = 1;
+    assert_int_equal(gen_variant_key(&o, &v, &b, k3), RS_OK);
+    assert_string_not_equal(k1, k3);
+    o.dynamic = 0;
+    v.ssao_bias = 0.03f;
+    assert_int_equal(gen_variant_key(&o, &v, &b, k4), RS_OK);
+    assert_string_not_equal(k1, k4);
+    rs_bake_free(&b);
+    free(d1);
+    free(d2);
+}
+
+static void test_tamper_and_version(void **state)
+{
+    (void)state;
+    rs_variant v;
+    rs_variant_defaults(&v);
+    gen_options o = {.template_dir = tdir, .display = "templates"};
+    char key[17];
+    char *dir = gen_into("tamper", &v, &o, key);
+    rt_manifest m;
+    /* flip one byte of a SPIR-V module */
+    char *p = rs_path_join(dir, "spv/vk/ssao.frag.spv");
+    size_t n;
+    char *data = rs_read_file(p, &n);
+    data[n - 1] ^= 1;
+    assert_int_equal(rs_write_file_atomic(p, data, n), RS_OK);
+    rs_error_reset();
+    assert_int_equal(rt_manifest_load(dir, &m), RS_ERR);
+    data[n - 1] ^= 1;
+    assert_int_equal(rs_write_file_atomic(p, data, n), RS_OK);
+    rs_error_reset();
+    assert_int_equal(rt_manifest_load(dir, &m), RS_OK);
+    rt_manifest_free(&m);
+    free(data);
+    free(p);
+    /* another generator version */
+    p = rs_path_join(dir, "manifest.json");
+    char *text = rs_read_file(p, &n);
+    char *at = strstr(text, "\"generator_version\":\t\"" RS_VERSION "\"");
+    assert_non_null(at);
+    at = strstr(at, RS_VERSION);
+    at[0] = '9';
+    assert_int_equal(rs_write_file_atomic(p, text, n), RS_OK);
+    rs_error_reset();
+    assert_int_equal(rt_manifest_load(dir, &m), RS_ERR);
+    rs_error_reset();
+    free(text);
+    free(p);
+    free(dir);
+}
+
+/* -O runs the optimizer: a different, smaller module that still validates. */
+static void test_optimize(void **state)
+{
+    (void)state;
+    rs_variant v;
+    rs_variant_defaults(&v);
+    gen_options o = {.template_dir = tdir, .display = "templates"};
+    char k1[17], k2[17];
+    char *d1 = gen_into("plain", &v, &o, k1);
+    o.optimize = 1;
+    char *d2 = gen_into("opt", &v, &o, k2);
+    assert_string_not_equal(k1, k2);
+    rt_manifest a, b;
+    assert_int_equal(rt_manifest_load(d1, &a), RS_OK);
+    assert_int_equal(rt_manifest_load(d2, &b), RS_OK);
+    for (int i = 0; i < 5; i++) {
+        assert_true(b.passes[i].frag.spv_vk_words < a.passes[i].frag.spv_vk_words);
+        assert_true(b.passes[i].frag.spv_gl_words < a.passes[i].frag.spv_gl_words);
+    }
+    rt_manifest_free(&a);
+    rt_manifest_free(&b);
+    free(d1);
+    free(d2);
+}
+
+static void test_formats(void **state)
+{
+    (void)state;
+    rt_format f;
+    for (int i = 0; i < RT_FMT_COUNT; i++) {
+        assert_int_equal(rt_format_from_name(rt_format_name((rt_format)i), &f), RS_OK);
+        assert_int_equal(f, i);
+    }
+    assert_int_equal(rt_format_from_name("rgb8", &f), RS_ERR);
+    assert_int_equal(rt_format_bytes(RT_FMT_RGBA16F), 8);
+    assert_int_equal(rt_format_channels(RT_FMT_R16F), 1);
+    assert_true(rt_format_is_depth(RT_FMT_D32F));
+    assert_false(rt_format_is_depth(RT_FMT_R32F));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_formats),
+        cmocka_unit_test(test_keys_and_determinism),
+        cmocka_unit_test(test_tamper_and_version),
+        cmocka_unit_test(test_optimize),
+        cmocka_unit_test(test_matrix),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
