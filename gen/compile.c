@@ -28,9 +28,12 @@ void gen_compile_init(void)
 static const char *target_name(gen_target t)
 {
     switch (t) {
-    case GEN_TARGET_GL_GLSL: return "gl";
-    case GEN_TARGET_VK_SPV: return "vk";
-    default: return "gl-spirv";
+    case GEN_TARGET_GL_GLSL:
+        return "gl";
+    case GEN_TARGET_VK_SPV:
+        return "vk";
+    default:
+        return "gl-spirv";
     }
 }
 
@@ -200,11 +203,17 @@ static void lit(rs_buf *b, float f)
     rs_buf_puts(b, rs_fmt_float(t, f));
 }
 
-/* const vecN NAME[n] = vecN[](...); from n * comps floats (pad with 0 to width). */
-static char *const_array(const char *type, int width, const char *name, const float *a, int n, int comps)
+/* const vecN NAME[n] = vecN[](...); from n * comps floats (pad with 0 to width).
+ * For the SPIR-V targets the array is a global with an initializer instead
+ * of a const: glslang turns a const array indexed in a loop into a copy of
+ * the whole array per lookup, which Mesa's SPIR-V paths do not remove
+ * (lighting at 256 x 256 on lavapipe: 2321 ms const, 131 ms global). The
+ * values, and so the images, are the same. */
+static char *const_array(gen_target target, const char *type, int width, const char *name, const float *a, int n,
+                         int comps)
 {
     rs_buf b = {0};
-    rs_buf_printf(&b, "const %s %s[%d] = %s[](", type, name, n, type);
+    rs_buf_printf(&b, "%s%s %s[%d] = %s[](", target == GEN_TARGET_GL_GLSL ? "const " : "", type, name, n, type);
     for (int i = 0; i < n; i++) {
         rs_buf_puts(&b, i % 4 == 0 ? "\n    " : " ");
         if (width > 1)
@@ -225,7 +234,8 @@ static char *const_array(const char *type, int width, const char *name, const fl
 
 static char *count_decl(int dynamic, const char *name, const char *field, int n)
 {
-    return dynamic ? rs_sprintf("#define %s (params.%s)", name, field) : rs_sprintf("const int %s = %d;", name, n);
+    return dynamic ? rs_sprintf("#define %s (params.%s)", name, field)
+                   : rs_sprintf("const int %s = %d;", name, n);
 }
 
 static char *float_decl(int dynamic, const char *name, const char *field, float f)
@@ -265,8 +275,8 @@ static char *io_decl(int pass, int inputs)
     return b.data;
 }
 
-char *gen_subst_value(const char *name, int pass, gen_target target, const gen_options *o, const rs_variant *v,
-                      const rs_bake *b)
+char *gen_subst_value(const char *name, int pass, gen_target target, const gen_options *o,
+                      const rs_variant *v, const rs_bake *b)
 {
     int dyn = o->dynamic;
     const gen_pass_info *pi = &gen_passes[pass];
@@ -328,22 +338,22 @@ char *gen_subst_value(const char *name, int pass, gen_target target, const gen_o
         }
     if (!strcmp(name, "SSAO_KERNEL"))
         return dyn ? rs_strdup("#define SSAO_KERNEL params.ssao_kernel_v")
-                   : const_array("vec4", 4, "SSAO_KERNEL", b->kernel, b->kernel_n, 3);
+                   : const_array(target, "vec4", 4, "SSAO_KERNEL", b->kernel, b->kernel_n, 3);
     if (!strcmp(name, "SSAO_NOISE"))
         return dyn ? rs_strdup("#define SSAO_NOISE params.ssao_noise_v")
-                   : const_array("vec2", 2, "SSAO_NOISE", b->noise, b->noise_m * b->noise_m, 2);
+                   : const_array(target, "vec2", 2, "SSAO_NOISE", b->noise, b->noise_m * b->noise_m, 2);
     if (!strcmp(name, "RSM_POINTS"))
         return dyn ? rs_strdup("#define RSM_POINTS params.rsm_points")
-                   : const_array("vec2", 2, "RSM_POINTS", b->rsm.xy, b->rsm.n, 2);
+                   : const_array(target, "vec2", 2, "RSM_POINTS", b->rsm.xy, b->rsm.n, 2);
     if (!strcmp(name, "RSM_WEIGHTS"))
         return dyn ? rs_strdup("#define RSM_WEIGHTS params.rsm_weights")
-                   : const_array("float", 1, "RSM_WEIGHTS", b->rsm.w, b->rsm.n, 1);
+                   : const_array(target, "float", 1, "RSM_WEIGHTS", b->rsm.w, b->rsm.n, 1);
     if (!strcmp(name, "PCSS_POINTS"))
         return dyn ? rs_strdup("#define PCSS_POINTS params.pcss_points")
-                   : const_array("vec2", 2, "PCSS_POINTS", b->pcss.xy, b->pcss.n, 2);
+                   : const_array(target, "vec2", 2, "PCSS_POINTS", b->pcss.xy, b->pcss.n, 2);
     if (!strcmp(name, "BLOCKER_POINTS"))
         return dyn ? rs_strdup("#define BLOCKER_POINTS params.blocker_points")
-                   : const_array("vec2", 2, "BLOCKER_POINTS", b->blocker.xy, b->blocker.n, 2);
+                   : const_array(target, "vec2", 2, "BLOCKER_POINTS", b->blocker.xy, b->blocker.n, 2);
     return NULL;
 }
 
@@ -370,8 +380,8 @@ int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b,
     hash_str(h, "rsmc-gen");
     hash_str(h, RS_VERSION);
     char opts[64];
-    snprintf(opts, sizeof opts, "mode=%s glsl410=%d O=%d", o->dynamic ? "dynamic" : "baked", o->glsl410 ? 1 : 0,
-             o->optimize ? 1 : 0);
+    snprintf(opts, sizeof opts, "mode=%s glsl410=%d O=%d", o->dynamic ? "dynamic" : "baked",
+             o->glsl410 ? 1 : 0, o->optimize ? 1 : 0);
     hash_str(h, opts);
     char *canon = rs_variant_canonical(v);
     hash_str(h, canon);
@@ -382,7 +392,8 @@ int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b,
         char *text = rs_read_file_quiet(path, &len);
         free(path);
         if (!text) {
-            rs_error("%s/%s: cannot read template", o->display ? o->display : "templates", gen_template_files[i]);
+            rs_error("%s/%s: cannot read template", o->display ? o->display : "templates",
+                     gen_template_files[i]);
             rs_hasher_destroy(h);
             return RS_ERR;
         }
@@ -424,8 +435,8 @@ static int write_rel(const char *dir, const char *rel, const void *data, size_t 
 }
 
 /* Specializes one stage for TARGET into OUT. */
-static int specialize_stage(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key, int pass,
-                            int stage, gen_target target, int version, gen_spec_out *out)
+static int specialize_stage(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
+                            int pass, int stage, gen_target target, int version, gen_spec_out *out)
 {
     const gen_pass_info *pi = &gen_passes[pass];
     const char *const *names = stage == 0 ? pi->vert_subst : pi->frag_subst;
@@ -452,8 +463,8 @@ static int specialize_stage(const gen_options *o, const rs_variant *v, const rs_
     return rc;
 }
 
-static int compile_one(const gen_spec_out *so, int stage, gen_target target, int version, const gen_options *o,
-                       const char *key, uint32_t **w, size_t *n)
+static int compile_one(const gen_spec_out *so, int stage, gen_target target, int version,
+                       const gen_options *o, const char *key, uint32_t **w, size_t *n)
 {
     gen_compile_desc cd = {
         .source = so->text,
@@ -517,10 +528,12 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
     return rc;
 }
 
-int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key, const char *dir)
+int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
+                      const char *dir)
 {
     if (o->dynamic && o->glsl410) {
-        rs_error("--glsl 410 with --mode dynamic: the Params storage buffer needs GLSL 4.30, want --mode baked");
+        rs_error(
+            "--glsl 410 with --mode dynamic: the Params storage buffer needs GLSL 4.30, want --mode baked");
         return RS_ERR;
     }
     gen_manifest_desc md = {

@@ -27,13 +27,13 @@ typedef enum { GEN_STAGE_VERT = 0, GEN_STAGE_FRAG = 1 } gen_stage;
 typedef enum { GEN_TARGET_GL_GLSL = 0, GEN_TARGET_VK_SPV, GEN_TARGET_GL_SPV } gen_target;
 
 typedef struct gen_compile_desc {
-    const char *source;          /* GLSL text */
-    const gen_spec_out *map;     /* line map for messages (may be NULL) */
+    const char *source;      /* GLSL text */
+    const gen_spec_out *map; /* line map for messages (may be NULL) */
     gen_stage stage;
     gen_target target;
-    int glsl_version;            /* 450 or 410 (410 only for GEN_TARGET_GL_GLSL) */
-    int optimize;                /* -O */
-    const char *variant_key;     /* for messages */
+    int glsl_version;        /* 450 or 410 (410 only for GEN_TARGET_GL_GLSL) */
+    int optimize;            /* -O */
+    const char *variant_key; /* for messages */
 } gen_compile_desc;
 
 void gen_compile_init(void);
@@ -61,12 +61,13 @@ typedef struct gen_options {
 /* The text a placeholder NAME expands to for PASS (index into gen_passes)
  * and TARGET (GL targets and GLSL 4.10 share GEN_TARGET_GL_*), malloc'd;
  * NULL for a name the generator does not know. */
-char *gen_subst_value(const char *name, int pass, gen_target target, const gen_options *o, const rs_variant *v,
-                      const rs_bake *b);
+char *gen_subst_value(const char *name, int pass, gen_target target, const gen_options *o,
+                      const rs_variant *v, const rs_bake *b);
 /* Variant key: rs_hash64 over the generator version, the options, the
  * canonical parameters, every template file's bytes and the baked sets. */
 int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b, char key[17]);
 /* Specializes, compiles and validates every pass and writes glsl/, spv/vk,
  * spv/gl, (glsl410/, params.bin) and manifest.json into DIR (which exists).
  * RS_OK or RS_ERR (one message printed). */
-int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key, const char *dir);
+int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
+                      const char *dir);

@@ -46,7 +46,8 @@ typedef struct gen_args {
 static void usage_error(const char *what, const char *value)
 {
     rs_error("gen: %s%s%s (usage: rsmc gen [VARIANT.ini] [--preset seed] [--set key=value]... "
-             "[--mode baked|dynamic] [--glsl 450|410] [-O] [--cache DIR|--no-cache] [--sweep key=v1,v2]... -o DIR)",
+             "[--mode baked|dynamic] [--glsl 450|410] [-O] [--cache DIR|--no-cache] [--sweep key=v1,v2]... "
+             "-o DIR)",
              what, value ? ": " : "", value ? value : "");
 }
 
@@ -97,13 +98,13 @@ static int parse_args(int argc, char **argv, gen_args *a)
     for (int i = 1; i < argc; i++) {
         const char *s = argv[i];
         const char *next = i + 1 < argc ? argv[i + 1] : NULL;
-#define NEED_VALUE()                                   \
-    do {                                               \
-        if (!next) {                                   \
-            usage_error("missing value after", s);     \
-            return RS_ERR;                             \
-        }                                              \
-        i++;                                           \
+#define NEED_VALUE()                                                                                         \
+    do {                                                                                                     \
+        if (!next) {                                                                                         \
+            usage_error("missing value after", s);                                                           \
+            return RS_ERR;                                                                                   \
+        }                                                                                                    \
+        i++;                                                                                                 \
     } while (0)
         if (!strcmp(s, "--preset")) {
             NEED_VALUE();
@@ -337,7 +338,7 @@ static void build_id(char out[17])
 
 typedef struct job {
     rs_variant v;
-    char dir[64];      /* sweep: "v000"; single: "" */
+    char dir[64]; /* sweep: "v000"; single: "" */
     char key[17];
     int rc;
 } job;
@@ -346,7 +347,7 @@ typedef struct pool {
     const gen_options *o;
     const char *cache;
     const char *build_id; /* hash of this executable: a rebuilt generator misses the cache */
-    const char *root;  /* staged output folder */
+    const char *root;     /* staged output folder */
     job *jobs;
     int n_jobs;
     int next;
@@ -440,7 +441,8 @@ static int write_index(const gen_args *a, const job *jobs, const int *combo_idx,
         cJSON_AddStringToObject(e, "variant_key", jobs[i].key);
         cJSON *set = cJSON_AddObjectToObject(e, "set");
         for (int s = 0; s < a->n_sweeps; s++)
-            cJSON_AddStringToObject(set, a->sweeps[s].key, a->sweeps[s].values[combo_idx[i * MAX_SWEEPS + s]]);
+            cJSON_AddStringToObject(set, a->sweeps[s].key,
+                                    a->sweeps[s].values[combo_idx[i * MAX_SWEEPS + s]]);
         cJSON_AddItemToArray(vs, e);
     }
     char *txt = cJSON_Print(o);
@@ -518,7 +520,8 @@ static int gen_run(const gen_args *a)
     if (rc == RS_OK)
         rc = find_templates(&tdir, &tdisp);
     if (rc == RS_OK && a->dynamic && a->glsl410) {
-        rs_error("--glsl 410 with --mode dynamic: the Params storage buffer needs GLSL 4.30, want --mode baked");
+        rs_error(
+            "--glsl 410 with --mode dynamic: the Params storage buffer needs GLSL 4.30, want --mode baked");
         rc = RS_ERR;
     }
     if (rc == RS_OK && !a->no_cache)
@@ -527,11 +530,15 @@ static int gen_run(const gen_args *a)
     if (rc == RS_OK)
         rc = rs_stage_begin(&st, a->out);
     if (rc == RS_OK) {
-        gen_options o = {.template_dir = tdir, .display = tdisp, .dynamic = a->dynamic,
-                         .glsl410 = a->glsl410, .optimize = a->optimize};
+        gen_options o = {.template_dir = tdir,
+                         .display = tdisp,
+                         .dynamic = a->dynamic,
+                         .glsl410 = a->glsl410,
+                         .optimize = a->optimize};
         char bid[17];
         build_id(bid);
-        pool p = {.o = &o, .cache = cache, .build_id = bid, .root = st.tmp_dir, .jobs = jobs, .n_jobs = n_jobs};
+        pool p = {
+            .o = &o, .cache = cache, .build_id = bid, .root = st.tmp_dir, .jobs = jobs, .n_jobs = n_jobs};
         rc = run_pool(&p);
         if (rc == RS_OK && a->n_sweeps)
             rc = write_index(a, jobs, combo, n_jobs, st.tmp_dir);

@@ -7,14 +7,18 @@
 #include "frame.h"
 #include "util.h"
 
-const char *const gen_template_files[] = {"common.glsl", "scene.vert", "fullscreen.vert", "rsm.frag",
-                                          "gbuffer.frag", "ssao.frag", "blur.frag", "lighting.frag",
-                                          NULL};
+const char *const gen_template_files[] = {"common.glsl", "scene.vert",    "fullscreen.vert",
+                                          "rsm.frag",    "gbuffer.frag",  "ssao.frag",
+                                          "blur.frag",   "lighting.frag", NULL};
 
 const gen_pass_info gen_passes[GEN_N_PASSES] = {
     {
-        .name = "rsm", .draw = RT_DRAW_SCENE_LIGHT, .size = RT_SIZE_RSM, .uses_material = 1,
-        .vert_template = "scene.vert", .frag_template = "rsm.frag",
+        .name = "rsm",
+        .draw = RT_DRAW_SCENE_LIGHT,
+        .size = RT_SIZE_RSM,
+        .uses_material = 1,
+        .vert_template = "scene.vert",
+        .frag_template = "rsm.frag",
         .vert_subst = {"SCENE_MATRIX"},
         .frag_subst = {"OUTPUTS"},
         .n_outputs = 4,
@@ -24,8 +28,12 @@ const gen_pass_info gen_passes[GEN_N_PASSES] = {
                     {"depth", RT_FMT_D32F, {1, 0, 0, 0}}},
     },
     {
-        .name = "gbuffer", .draw = RT_DRAW_SCENE_CAMERA, .size = RT_SIZE_SCREEN, .uses_material = 1,
-        .vert_template = "scene.vert", .frag_template = "gbuffer.frag",
+        .name = "gbuffer",
+        .draw = RT_DRAW_SCENE_CAMERA,
+        .size = RT_SIZE_SCREEN,
+        .uses_material = 1,
+        .vert_template = "scene.vert",
+        .frag_template = "gbuffer.frag",
         .vert_subst = {"SCENE_MATRIX"},
         .frag_subst = {"OUTPUTS"},
         .n_outputs = 6,
@@ -37,8 +45,12 @@ const gen_pass_info gen_passes[GEN_N_PASSES] = {
                     {"depth", RT_FMT_D32F, {1, 0, 0, 0}}},
     },
     {
-        .name = "ssao", .draw = RT_DRAW_FULLSCREEN, .size = RT_SIZE_SCREEN, .has_params = 1,
-        .vert_template = "fullscreen.vert", .frag_template = "ssao.frag",
+        .name = "ssao",
+        .draw = RT_DRAW_FULLSCREEN,
+        .size = RT_SIZE_SCREEN,
+        .has_params = 1,
+        .vert_template = "fullscreen.vert",
+        .frag_template = "ssao.frag",
         .vert_subst = {"VERTEX_ID"},
         .frag_subst = {"PARAMS_BLOCK", "SSAO_SWITCH", "SSAO_KERNEL_SIZE", "SSAO_NOISE_SIZE", "SSAO_RADIUS",
                        "SSAO_BIAS", "SSAO_POWER", "SSAO_KERNEL", "SSAO_NOISE", "INPUTS", "OUTPUTS"},
@@ -50,8 +62,12 @@ const gen_pass_info gen_passes[GEN_N_PASSES] = {
                    {"gbuffer", "depth", "g_depth"}},
     },
     {
-        .name = "blur", .draw = RT_DRAW_FULLSCREEN, .size = RT_SIZE_SCREEN, .has_params = 1,
-        .vert_template = "fullscreen.vert", .frag_template = "blur.frag",
+        .name = "blur",
+        .draw = RT_DRAW_FULLSCREEN,
+        .size = RT_SIZE_SCREEN,
+        .has_params = 1,
+        .vert_template = "fullscreen.vert",
+        .frag_template = "blur.frag",
         .vert_subst = {"VERTEX_ID"},
         .frag_subst = {"PARAMS_BLOCK", "BLUR_SIZE", "INPUTS", "OUTPUTS"},
         .n_outputs = 1,
@@ -60,8 +76,12 @@ const gen_pass_info gen_passes[GEN_N_PASSES] = {
         .inputs = {{"ssao", "ao", "ssao_ao"}, {"gbuffer", "depth", "g_depth"}},
     },
     {
-        .name = "lighting", .draw = RT_DRAW_FULLSCREEN, .size = RT_SIZE_SCREEN, .has_params = 1,
-        .vert_template = "fullscreen.vert", .frag_template = "lighting.frag",
+        .name = "lighting",
+        .draw = RT_DRAW_FULLSCREEN,
+        .size = RT_SIZE_SCREEN,
+        .has_params = 1,
+        .vert_template = "fullscreen.vert",
+        .frag_template = "lighting.frag",
         .vert_subst = {"VERTEX_ID"},
         .frag_subst = {"PARAMS_BLOCK", "RSM_SWITCH", "PCSS_SWITCH", "RSM_SAMPLES", "RSM_RADIUS",
                        "RSM_INTENSITY", "RSM_MIN_DISTANCE", "PCSS_SAMPLES", "BLOCKER_SAMPLES",
@@ -115,34 +135,33 @@ const gen_params_field gen_params_fields[] = {
 };
 const int gen_params_n_fields = (int)RS_COUNT(gen_params_fields);
 
-static const char params_glsl[] =
-    "layout(std430, binding = 3) readonly buffer Params {\n"
-    "    int rsm_enabled;            // 0\n"
-    "    int rsm_samples;            // 4\n"
-    "    int pcss_mode;              // 8: 0 pcss, 1 pcf, 2 hard, 3 off\n"
-    "    int pcss_samples;           // 12\n"
-    "    int pcss_blocker_samples;   // 16\n"
-    "    int ssao_enabled;           // 20\n"
-    "    int ssao_kernel;            // 24\n"
-    "    int ssao_noise;             // 28\n"
-    "    int blur_size;              // 32\n"
-    "    float rsm_radius;           // 36\n"
-    "    float rsm_intensity;        // 40\n"
-    "    float rsm_min_distance;     // 44\n"
-    "    float pcss_bias_min;        // 48\n"
-    "    float pcss_bias_slope;      // 52\n"
-    "    float pcss_pcf_radius;      // 56\n"
-    "    float ssao_radius;          // 60\n"
-    "    float ssao_bias;            // 64\n"
-    "    float ssao_power;           // 68\n"
-    "    float lighting_ambient;     // 72\n"
-    "    vec4 ssao_kernel_v[256];    // 80\n"
-    "    vec2 ssao_noise_v[256];     // 4176\n"
-    "    vec2 rsm_points[1024];      // 6224\n"
-    "    vec2 pcss_points[1024];     // 14416\n"
-    "    vec2 blocker_points[1024];  // 22608\n"
-    "    float rsm_weights[1024];    // 30800, size 34896\n"
-    "} params;";
+static const char params_glsl[] = "layout(std430, binding = 3) readonly buffer Params {\n"
+                                  "    int rsm_enabled;            // 0\n"
+                                  "    int rsm_samples;            // 4\n"
+                                  "    int pcss_mode;              // 8: 0 pcss, 1 pcf, 2 hard, 3 off\n"
+                                  "    int pcss_samples;           // 12\n"
+                                  "    int pcss_blocker_samples;   // 16\n"
+                                  "    int ssao_enabled;           // 20\n"
+                                  "    int ssao_kernel;            // 24\n"
+                                  "    int ssao_noise;             // 28\n"
+                                  "    int blur_size;              // 32\n"
+                                  "    float rsm_radius;           // 36\n"
+                                  "    float rsm_intensity;        // 40\n"
+                                  "    float rsm_min_distance;     // 44\n"
+                                  "    float pcss_bias_min;        // 48\n"
+                                  "    float pcss_bias_slope;      // 52\n"
+                                  "    float pcss_pcf_radius;      // 56\n"
+                                  "    float ssao_radius;          // 60\n"
+                                  "    float ssao_bias;            // 64\n"
+                                  "    float ssao_power;           // 68\n"
+                                  "    float lighting_ambient;     // 72\n"
+                                  "    vec4 ssao_kernel_v[256];    // 80\n"
+                                  "    vec2 ssao_noise_v[256];     // 4176\n"
+                                  "    vec2 rsm_points[1024];      // 6224\n"
+                                  "    vec2 pcss_points[1024];     // 14416\n"
+                                  "    vec2 blocker_points[1024];  // 22608\n"
+                                  "    float rsm_weights[1024];    // 30800, size 34896\n"
+                                  "} params;";
 
 const char *gen_params_glsl(void)
 {
@@ -256,7 +275,8 @@ static const member_info material_members[] = {
     {"ke", "vec4", 32, 16},
 };
 
-static cJSON *block_json(const char *name, const char *instance, int binding, int size, const member_info *m, int n)
+static cJSON *block_json(const char *name, const char *instance, int binding, int size, const member_info *m,
+                         int n)
 {
     cJSON *o = cJSON_CreateObject();
     cJSON_AddStringToObject(o, "name", name);
@@ -305,7 +325,9 @@ static cJSON *stage_json(const gen_stage_files *f, int glsl410)
 
 static const char *draw_name(rt_draw_kind k)
 {
-    return k == RT_DRAW_SCENE_LIGHT ? "scene_light" : k == RT_DRAW_SCENE_CAMERA ? "scene_camera" : "fullscreen";
+    return k == RT_DRAW_SCENE_LIGHT    ? "scene_light"
+           : k == RT_DRAW_SCENE_CAMERA ? "scene_camera"
+                                       : "fullscreen";
 }
 
 char *gen_manifest_text(const gen_manifest_desc *d)
@@ -344,10 +366,12 @@ char *gen_manifest_text(const gen_manifest_desc *d)
     }
 
     cJSON *un = cJSON_AddObjectToObject(root, "uniforms");
-    cJSON_AddItemToObject(un, "Frame",
-                          block_json("Frame", "frame", RS_BINDING_FRAME, 352, frame_members, (int)RS_COUNT(frame_members)));
-    cJSON_AddItemToObject(un, "Material", block_json("Material", "material", RS_BINDING_MATERIAL, 48, material_members,
-                                                     (int)RS_COUNT(material_members)));
+    cJSON_AddItemToObject(
+        un, "Frame",
+        block_json("Frame", "frame", RS_BINDING_FRAME, 352, frame_members, (int)RS_COUNT(frame_members)));
+    cJSON_AddItemToObject(un, "Material",
+                          block_json("Material", "material", RS_BINDING_MATERIAL, 48, material_members,
+                                     (int)RS_COUNT(material_members)));
     cJSON *bind = cJSON_AddArrayToObject(root, "bindings");
     cJSON_AddItemToArray(bind, binding_json(RS_BINDING_FRAME, "Frame", "uniform_block"));
     cJSON_AddItemToArray(bind, binding_json(RS_BINDING_MATERIAL, "Material", "uniform_block"));

@@ -33,9 +33,9 @@ typedef struct gen_pass_info {
     rt_draw_kind draw;
     rt_size_kind size;
     int uses_material;
-    int has_params;               /* reads the Params buffer in dynamic mode */
-    const char *vert_template;    /* "scene.vert" / "fullscreen.vert" */
-    const char *frag_template;    /* "ssao.frag" */
+    int has_params;            /* reads the Params buffer in dynamic mode */
+    const char *vert_template; /* "scene.vert" / "fullscreen.vert" */
+    const char *frag_template; /* "ssao.frag" */
     const char *vert_subst[GEN_MAX_SUBST];
     const char *frag_subst[GEN_MAX_SUBST];
     int n_outputs;
@@ -53,10 +53,10 @@ extern const char *const gen_template_files[];
 #define GEN_PARAMS_MAX_KERNEL 256
 #define GEN_PARAMS_MAX_NOISE 256 /* 16 x 16 */
 typedef struct gen_params_field {
-    const char *name;  /* GLSL member */
-    const char *type;  /* "int" "float" "vec2" "vec4" */
-    int offset;        /* bytes */
-    int count;         /* 1, or array length */
+    const char *name; /* GLSL member */
+    const char *type; /* "int" "float" "vec2" "vec4" */
+    int offset;       /* bytes */
+    int count;        /* 1, or array length */
 } gen_params_field;
 extern const gen_params_field gen_params_fields[];
 extern const int gen_params_n_fields;

@@ -271,8 +271,11 @@ static void filter_layout_items(const char *b, const char *e, rs_buf *dst)
             kn++;
         int drop = (kn == 7 && !strncmp(ib, "binding", 7)) || (kn == 3 && !strncmp(ib, "set", 3));
         if (!drop && ie > ib) {
+            /* ", " only where the input had a blank after its comma: the
+             * result must never be longer than the input (it is written
+             * back in place; "layout(a,b)" overflowed: tests/fuzz/crashes) */
             if (!first)
-                rs_buf_puts(dst, ", ");
+                rs_buf_puts(dst, ib > p ? ", " : ",");
             rs_buf_append(dst, ib, (size_t)(ie - ib));
             first = 0;
         }

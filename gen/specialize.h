@@ -32,15 +32,15 @@ typedef struct gen_source {
 
 /* Defaults (zero): glsl_version 450, display "templates". */
 typedef struct gen_spec_desc {
-    const char *template_name;  /* "ssao.frag" */
-    const char *template_dir;   /* folder to read from when sources is NULL */
-    const char *display;        /* folder name used in messages and headers ("templates") */
-    const gen_source *sources;  /* if set: files are looked up here instead of on disk */
+    const char *template_name; /* "ssao.frag" */
+    const char *template_dir;  /* folder to read from when sources is NULL */
+    const char *display;       /* folder name used in messages and headers ("templates") */
+    const gen_source *sources; /* if set: files are looked up here instead of on disk */
     int n_sources;
     const gen_subst *subst;
     int n_subst;
-    int glsl_version;           /* 450 or 410 */
-    const char *variant_key;    /* for the header comment ("" if NULL) */
+    int glsl_version;        /* 450 or 410 */
+    const char *variant_key; /* for the header comment ("" if NULL) */
     const char *generator_version;
 } gen_spec_desc;
 
@@ -52,12 +52,12 @@ typedef struct gen_line_origin {
 } gen_line_origin;
 
 typedef struct gen_spec_out {
-    char *text;               /* NUL-terminated GLSL, malloc'd */
+    char *text; /* NUL-terminated GLSL, malloc'd */
     size_t len;
     int n_lines;
-    gen_line_origin *lines;   /* n_lines entries, emitted line i+1 -> lines[i] */
+    gen_line_origin *lines; /* n_lines entries, emitted line i+1 -> lines[i] */
     int n_files;
-    char **files;             /* display paths: "templates/ssao.frag", "templates/common.glsl" */
+    char **files; /* display paths: "templates/ssao.frag", "templates/common.glsl" */
 } gen_spec_out;
 
 int gen_specialize(const gen_spec_desc *d, gen_spec_out *out);

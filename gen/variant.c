@@ -464,6 +464,28 @@ static int ini_handler_fn(void *user, const char *section, const char *name, con
     return 1;
 }
 
+/* Line LINE of PATH (1-based) for a message: at most CAP-1 bytes, line end
+ * dropped, bytes outside printable ASCII shown as '?'. */
+static void quote_line(const char *path, int line, char *buf, size_t cap)
+{
+    buf[0] = '\0';
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return;
+    size_t n = 0;
+    int ln = 1, ch;
+    while ((ch = fgetc(f)) != EOF && ln <= line) {
+        if (ch == '\n') {
+            ln++;
+            continue;
+        }
+        if (ln == line && ch != '\r' && n + 1 < cap)
+            buf[n++] = (ch >= 0x20 && ch < 0x7f) ? (char)ch : '?';
+    }
+    buf[n] = '\0';
+    fclose(f);
+}
+
 int rs_variant_load_ini(rs_variant *v, const char *path)
 {
     ini_ctx c;
@@ -499,7 +521,9 @@ int rs_variant_load_ini(rs_variant *v, const char *path)
         return RS_ERR;
     }
     if (syntax_line && (!c.err_line || syntax_line < c.err_line)) {
-        rs_error("%s:%d: malformed line", path, syntax_line);
+        char text[64];
+        quote_line(path, syntax_line, text, sizeof text);
+        rs_error("%s:%d: '%s': malformed line, want [section] or key = value", path, syntax_line, text);
         return RS_ERR;
     }
     if (c.err_line) {

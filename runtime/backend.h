@@ -24,16 +24,18 @@ typedef struct rt_backend_desc {
     int validate;                /* vk: enable VK_LAYER_KHRONOS_validation; any message fails */
     const char *origin;          /* optional: the scene path, to name it in size errors
                                     ("SCENE: width=N: beyond the driver's limit M") */
+    int glsl410;                 /* gl: compile the manifest's GLSL 4.10 sources (gen --glsl 410)
+                                    and bind blocks and samplers by name; 0 = GLSL 4.50 */
 } rt_backend_desc;
 
 typedef struct rt_device_info {
-    char api[32];         /* "OpenGL" / "Vulkan" */
-    char vendor[256];     /* GL_VENDOR / vendorID */
-    char renderer[256];   /* GL_RENDERER / deviceName */
-    char version[256];    /* GL_VERSION / apiVersion "1.3.230" */
-    char driver_name[256];/* Vulkan driverName ("" for GL) */
-    char driver_info[256];/* Vulkan driverInfo ("" for GL) */
-    int max_texture_size; /* GL_MAX_TEXTURE_SIZE / maxImageDimension2D */
+    char api[32];          /* "OpenGL" / "Vulkan" */
+    char vendor[256];      /* GL_VENDOR / vendorID */
+    char renderer[256];    /* GL_RENDERER / deviceName */
+    char version[256];     /* GL_VERSION / apiVersion "1.3.230" */
+    char driver_name[256]; /* Vulkan driverName ("" for GL) */
+    char driver_info[256]; /* Vulkan driverInfo ("" for GL) */
+    int max_texture_size;  /* GL_MAX_TEXTURE_SIZE / maxImageDimension2D */
 } rt_device_info;
 
 typedef struct rt_backend {

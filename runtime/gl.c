@@ -31,6 +31,7 @@ typedef struct gl_pass {
 struct rt_device {
     const char *bname; /* "gl" / "gl-spirv" */
     int spirv;
+    int glsl410; /* sources without binding qualifiers: bind by name */
     EGLDisplay dpy;
     EGLContext ctx;
     const rt_manifest *m;
@@ -97,12 +98,18 @@ static int check_gl(rt_device *dev, const char *what)
 static GLenum fmt_internal(rt_format f)
 {
     switch (f) {
-    case RT_FMT_RGBA32F: return GL_RGBA32F;
-    case RT_FMT_RGBA16F: return GL_RGBA16F;
-    case RT_FMT_R32F: return GL_R32F;
-    case RT_FMT_R16F: return GL_R16F;
-    case RT_FMT_D32F: return GL_DEPTH_COMPONENT32F;
-    default: return 0;
+    case RT_FMT_RGBA32F:
+        return GL_RGBA32F;
+    case RT_FMT_RGBA16F:
+        return GL_RGBA16F;
+    case RT_FMT_R32F:
+        return GL_R32F;
+    case RT_FMT_R16F:
+        return GL_R16F;
+    case RT_FMT_D32F:
+        return GL_DEPTH_COMPONENT32F;
+    default:
+        return 0;
     }
 }
 
@@ -145,12 +152,14 @@ static GLuint compile_stage(rt_device *dev, const rt_pass_desc *p, GLenum type, 
                        (GLsizei)(c->spv_gl_words * sizeof(uint32_t)));
         p_specialize(sh, "main", 0, NULL, NULL);
     } else {
-        if (!c->glsl) {
-            rs_error("%s: pass '%s': no GLSL for the %s shader in the manifest", dev->bname, p->name, sname);
+        const char *text = dev->glsl410 ? c->glsl410 : c->glsl;
+        if (!text) {
+            rs_error("%s: pass '%s': no GLSL %s for the %s shader in the manifest%s", dev->bname, p->name,
+                     dev->glsl410 ? "4.10" : "4.50", sname, dev->glsl410 ? " (gen --glsl 410)" : "");
             glDeleteShader(sh);
             return 0;
         }
-        const GLchar *src = c->glsl;
+        const GLchar *src = text;
         glShaderSource(sh, 1, &src, NULL);
         glCompileShader(sh);
     }
@@ -197,6 +206,21 @@ static GLuint make_program(rt_device *dev, const rt_pass_desc *p)
         glDeleteProgram(prog);
         dev->err[0] = 0;
         return 0;
+    }
+    if (dev->glsl410) {
+        /* GLSL 4.10 has no binding qualifiers: the frame.h binding model by name. */
+        static const struct {
+            const char *name;
+            GLuint binding;
+        } blocks[] = {{"Frame", RS_BINDING_FRAME}, {"Material", RS_BINDING_MATERIAL}};
+        for (size_t k = 0; k < RS_COUNT(blocks); k++) {
+            GLuint bi = glGetUniformBlockIndex(prog, blocks[k].name);
+            if (bi != GL_INVALID_INDEX)
+                glUniformBlockBinding(prog, bi, blocks[k].binding);
+        }
+        GLint loc = glGetUniformLocation(prog, "albedo_tex");
+        if (loc >= 0)
+            glProgramUniform1i(prog, loc, RS_BINDING_ALBEDO);
     }
     if (!dev->spirv) {
         /* For sources without binding qualifiers: units by sampler name. */
@@ -470,6 +494,7 @@ static int create_common(const rt_backend_desc *desc, rt_device **out, int spirv
     rt_device *dev = rs_calloc(1, sizeof *dev);
     dev->bname = spirv ? "gl-spirv" : "gl";
     dev->spirv = spirv;
+    dev->glsl410 = !spirv && desc->glsl410;
     dev->dpy = EGL_NO_DISPLAY;
     dev->ctx = EGL_NO_CONTEXT;
     dev->m = desc->manifest;
@@ -509,8 +534,14 @@ fail:
     return RS_ERR;
 }
 
-static int gl_create(const rt_backend_desc *desc, rt_device **out) { return create_common(desc, out, 0); }
-static int glspirv_create(const rt_backend_desc *desc, rt_device **out) { return create_common(desc, out, 1); }
+static int gl_create(const rt_backend_desc *desc, rt_device **out)
+{
+    return create_common(desc, out, 0);
+}
+static int glspirv_create(const rt_backend_desc *desc, rt_device **out)
+{
+    return create_common(desc, out, 1);
+}
 
 /* ---- render ---------------------------------------------------------------- */
 
@@ -522,8 +553,8 @@ static void draw_scene(rt_device *dev)
     for (int d = 0; d < s->n_draws; d++) {
         const rs_draw *dr = &s->draws[d];
         int mi = dr->material >= 0 && dr->material < s->n_mats ? dr->material : s->n_mats;
-        glBindBufferRange(GL_UNIFORM_BUFFER, RS_BINDING_MATERIAL, dev->mat_ubo, (GLintptr)mi * dev->mat_stride,
-                          sizeof(rs_material_ubo));
+        glBindBufferRange(GL_UNIFORM_BUFFER, RS_BINDING_MATERIAL, dev->mat_ubo,
+                          (GLintptr)mi * dev->mat_stride, sizeof(rs_material_ubo));
         int t = mi < s->n_mats ? s->mats[mi].texture : -1;
         glBindTextureUnit(RS_BINDING_ALBEDO, t >= 0 && t < dev->n_albedo ? dev->albedo[t] : dev->white);
         glDrawElements(GL_TRIANGLES, (GLsizei)dr->index_count, GL_UNSIGNED_INT,

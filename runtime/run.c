@@ -31,12 +31,13 @@ typedef struct run_args {
     int width_set, height_set;
     int frames;
     int validate;
+    int glsl; /* --glsl 450|410 (gl only) */
 } run_args;
 
 static void run_usage(void)
 {
     fputs("usage: rsmc run --shaders DIR --backend gl|vk|gl-spirv SCENE.ini|MODEL [-W w] [-H h]\n"
-          "                [--frames N] [--validate] [--inputs-from RUN] -o DIR\n",
+          "                [--frames N] [--validate] [--inputs-from RUN] [--glsl 450|410] -o DIR\n",
           stderr);
 }
 
@@ -61,6 +62,7 @@ static int parse_args(int argc, char **argv, run_args *a)
 {
     memset(a, 0, sizeof *a);
     a->frames = 1;
+    a->glsl = 450;
     for (int i = 1; i < argc; i++) {
         const char *s = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -92,6 +94,13 @@ static int parse_args(int argc, char **argv, run_args *a)
             if (dst == &a->height)
                 a->height_set = 1;
             i++;
+        } else if (!strcmp(s, "--glsl")) {
+            if (!v || (strcmp(v, "450") && strcmp(v, "410"))) {
+                rs_error("run: --glsl %s: want 450 or 410", v ? v : "(missing)");
+                return RS_ERR;
+            }
+            a->glsl = atoi(v);
+            i++;
         } else if (!strcmp(s, "--validate")) {
             a->validate = 1;
         } else if (!strcmp(s, "-h") || !strcmp(s, "--help")) {
@@ -121,6 +130,10 @@ static int parse_args(int argc, char **argv, run_args *a)
     }
     if (!a->out) {
         rs_error("run: missing -o DIR");
+        return RS_ERR;
+    }
+    if (a->glsl == 410 && strcmp(a->backend, "gl")) {
+        rs_error("run: --glsl 410: only with --backend gl (gl-spirv and vk load SPIR-V)");
         return RS_ERR;
     }
     return RS_OK;
@@ -266,8 +279,10 @@ static const rs_layer *find_layer(const rt_manifest *m, rs_layer *const *layers,
 
 static int write_overview(const char *dir, const rt_manifest *m, rs_layer *const *layers)
 {
-    const rs_layer *d = find_layer(m, layers, "rsm", "depth"), *pos = find_layer(m, layers, "rsm", "position"),
-                   *nrm = find_layer(m, layers, "rsm", "normal"), *flux = find_layer(m, layers, "rsm", "flux"),
+    const rs_layer *d = find_layer(m, layers, "rsm", "depth"),
+                   *pos = find_layer(m, layers, "rsm", "position"),
+                   *nrm = find_layer(m, layers, "rsm", "normal"),
+                   *flux = find_layer(m, layers, "rsm", "flux"),
                    *col = find_layer(m, layers, "lighting", "color");
     if (!d || !pos || !nrm || !flux || !col)
         return RS_OK; /* a pass list without the five panels has no overview */
@@ -284,8 +299,8 @@ typedef struct run_stats {
     double wall_ms;
 } run_stats;
 
-static int write_json(const char *dir, const run_args *a, const rt_manifest *m, const rs_scene *sc, int w, int h,
-                      int rsm, const run_stats *st, int first_pass)
+static int write_json(const char *dir, const run_args *a, const rt_manifest *m, const rs_scene *sc, int w,
+                      int h, int rsm, const run_stats *st, int first_pass)
 {
     cJSON *j = cJSON_CreateObject();
     cJSON_AddStringToObject(j, "backend", a->backend);
@@ -345,6 +360,11 @@ static int write_json(const char *dir, const run_args *a, const rt_manifest *m, 
         cJSON_AddStringToObject(j, "inputs_from", a->inputs_from);
     else
         cJSON_AddNullToObject(j, "inputs_from");
+    /* the GLSL version the gl backend compiled; SPIR-V backends: null */
+    if (!strcmp(a->backend, "gl"))
+        cJSON_AddNumberToObject(j, "glsl_version", a->glsl);
+    else
+        cJSON_AddNullToObject(j, "glsl_version");
     char *text = cJSON_Print(j);
     cJSON_Delete(j);
     char *path = rs_path_join(dir, "run.json");
@@ -410,6 +430,11 @@ int run_main(int argc, char **argv)
         rs_error("%s/manifest.json: passes: empty pass list", a.shaders);
         goto done;
     }
+    if (a.glsl == 410 && !m.passes[0].vert.glsl410) {
+        rs_error("%s/manifest.json: glsl_versions: no GLSL 4.10 sources, want a folder from gen --glsl 410",
+                 a.shaders);
+        goto done;
+    }
     memset(&sc, 0, sizeof sc);
     if (rs_scene_load(a.scene, &sc) != RS_OK)
         goto done;
@@ -458,8 +483,14 @@ int run_main(int argc, char **argv)
         goto done;
 
     rt_backend_desc desc = {
-        .manifest = &m, .scene = &sc, .width = w, .height = h, .rsm_size = rsm, .validate = a.validate,
+        .manifest = &m,
+        .scene = &sc,
+        .width = w,
+        .height = h,
+        .rsm_size = rsm,
+        .validate = a.validate,
         .origin = a.scene,
+        .glsl410 = a.glsl == 410,
     };
     if (be->create(&desc, &dev) != RS_OK)
         goto done;
@@ -499,7 +530,8 @@ int run_main(int argc, char **argv)
         layers[i] = rs_calloc((size_t)p->n_outputs, sizeof(rs_layer));
         for (int k = 0; k < p->n_outputs; k++) {
             int ch = rt_format_channels(p->outputs[k].format);
-            rs_layer_init(&layers[i][k], p->outputs[k].name, pw, ph, ch, rt_format_is_depth(p->outputs[k].format));
+            rs_layer_init(&layers[i][k], p->outputs[k].name, pw, ph, ch,
+                          rt_format_is_depth(p->outputs[k].format));
             if (be->read(dev, i, k, buf) != RS_OK)
                 goto done;
             flip_rows(buf, layers[i][k].data, pw, ph, ch);

@@ -10,6 +10,10 @@
  * writes the Frame UBO, records the frame's command buffer once per distinct
  * first_pass, submits once and waits on one fence.
  *
+ * This file: loading, instance/device, memory, scene resources, read/upload,
+ * render, info. vk_pass.c: attachments, render passes, pipelines, descriptor
+ * sets and the recorded command buffer. vk_internal.h: the shared struct.
+ *
  * Layout discipline: between operations every colour attachment rests in
  * SHADER_READ_ONLY_OPTIMAL and every depth attachment in
  * DEPTH_STENCIL_READ_ONLY_OPTIMAL (the render passes' final layouts and the
@@ -33,23 +37,28 @@
 
 /* ---- errors ---------------------------------------------------------------- */
 
+// clang-format off
+#define R(x) {x, #x},
+static const struct {
+    VkResult r;
+    const char *name;
+} vk_results[] = {
+    R(VK_SUCCESS) R(VK_NOT_READY) R(VK_TIMEOUT) R(VK_INCOMPLETE) R(VK_ERROR_OUT_OF_HOST_MEMORY)
+    R(VK_ERROR_OUT_OF_DEVICE_MEMORY) R(VK_ERROR_INITIALIZATION_FAILED) R(VK_ERROR_DEVICE_LOST)
+    R(VK_ERROR_MEMORY_MAP_FAILED) R(VK_ERROR_LAYER_NOT_PRESENT) R(VK_ERROR_EXTENSION_NOT_PRESENT)
+    R(VK_ERROR_FEATURE_NOT_PRESENT) R(VK_ERROR_INCOMPATIBLE_DRIVER) R(VK_ERROR_TOO_MANY_OBJECTS)
+    R(VK_ERROR_FORMAT_NOT_SUPPORTED) R(VK_ERROR_FRAGMENTED_POOL) R(VK_ERROR_UNKNOWN)
+    R(VK_ERROR_OUT_OF_POOL_MEMORY) R(VK_ERROR_INVALID_EXTERNAL_HANDLE) R(VK_ERROR_FRAGMENTATION)
+};
+#undef R
+// clang-format on
+
 static const char *vk_result_str(VkResult r)
 {
-    switch (r) {
-#define R(x) \
-    case x: return #x;
-        R(VK_SUCCESS) R(VK_NOT_READY) R(VK_TIMEOUT) R(VK_INCOMPLETE)
-        R(VK_ERROR_OUT_OF_HOST_MEMORY) R(VK_ERROR_OUT_OF_DEVICE_MEMORY)
-        R(VK_ERROR_INITIALIZATION_FAILED) R(VK_ERROR_DEVICE_LOST) R(VK_ERROR_MEMORY_MAP_FAILED)
-        R(VK_ERROR_LAYER_NOT_PRESENT) R(VK_ERROR_EXTENSION_NOT_PRESENT)
-        R(VK_ERROR_FEATURE_NOT_PRESENT) R(VK_ERROR_INCOMPATIBLE_DRIVER)
-        R(VK_ERROR_TOO_MANY_OBJECTS) R(VK_ERROR_FORMAT_NOT_SUPPORTED)
-        R(VK_ERROR_FRAGMENTED_POOL) R(VK_ERROR_UNKNOWN) R(VK_ERROR_OUT_OF_POOL_MEMORY)
-        R(VK_ERROR_INVALID_EXTERNAL_HANDLE) R(VK_ERROR_FRAGMENTATION)
-        R(VK_ERROR_INVALID_SHADER_NV)
-#undef R
-    default: return "VK_ERROR_(unknown)";
-    }
+    for (size_t i = 0; i < RS_COUNT(vk_results); i++)
+        if (vk_results[i].r == r)
+            return vk_results[i].name;
+    return "VK_ERROR_(unknown)";
 }
 
 /* The first validation message fails the run: reported by rt_vk_check_valid(). */
@@ -71,8 +80,9 @@ int rt_vk_fail(rt_device *d, const char *ctx, const char *fn, VkResult r)
     return RS_ERR;
 }
 
-/* "d->vkCreateImage(d->dev, ...)" -> "vkCreateImage" (static buffer per call
- * site is not needed: the name is copied into the error line at once). */
+/* "d->vkCreateImage(d->dev, ...)" -> "vkCreateImage", for VK_TRY's error
+ * line (a static buffer: the caller prints it at once; not thread-safe,
+ * like the rest of a device). */
 const char *rt_vk_call_name(const char *expr)
 {
     static char buf[64];
@@ -89,11 +99,11 @@ const char *rt_vk_call_name(const char *expr)
 
 static VKAPI_ATTR VkBool32 VKAPI_CALL debug_cb(VkDebugUtilsMessageSeverityFlagBitsEXT sev,
                                                VkDebugUtilsMessageTypeFlagsEXT type,
-                                               const VkDebugUtilsMessengerCallbackDataEXT *data,
-                                               void *user)
+                                               const VkDebugUtilsMessengerCallbackDataEXT *data, void *user)
 {
     rt_device *d = user;
-    if (!(sev & (VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT)))
+    if (!(sev &
+          (VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT)))
         return VK_FALSE;
     rs_log("vk: validation message: %s", data && data->pMessage ? data->pMessage : "(null)");
     if (d->vmsg_set)
@@ -112,12 +122,12 @@ static VKAPI_ATTR VkBool32 VKAPI_CALL debug_cb(VkDebugUtilsMessageSeverityFlagBi
 static int load_instance_fns(rt_device *d)
 {
     int missing = 0;
-#define X(name)                                                              \
-    d->name = (PFN_##name)d->vkGetInstanceProcAddr(d->inst, #name);          \
-    if (!d->name) {                                                          \
-        if (!missing)                                                        \
-            rs_error("vk: vkGetInstanceProcAddr: %s not found", #name);      \
-        missing = 1;                                                         \
+#define X(name)                                                                                              \
+    d->name = (PFN_##name)d->vkGetInstanceProcAddr(d->inst, #name);                                          \
+    if (!d->name) {                                                                                          \
+        if (!missing)                                                                                        \
+            rs_error("vk: vkGetInstanceProcAddr: %s not found", #name);                                      \
+        missing = 1;                                                                                         \
     }
     VK_INSTANCE_FNS(X)
 #undef X
@@ -127,12 +137,12 @@ static int load_instance_fns(rt_device *d)
 static int load_device_fns(rt_device *d)
 {
     int missing = 0;
-#define X(name)                                                              \
-    d->name = (PFN_##name)d->vkGetDeviceProcAddr(d->dev, #name);             \
-    if (!d->name) {                                                          \
-        if (!missing)                                                        \
-            rs_error("vk: vkGetDeviceProcAddr: %s not found", #name);        \
-        missing = 1;                                                         \
+#define X(name)                                                                                              \
+    d->name = (PFN_##name)d->vkGetDeviceProcAddr(d->dev, #name);                                             \
+    if (!d->name) {                                                                                          \
+        if (!missing)                                                                                        \
+            rs_error("vk: vkGetDeviceProcAddr: %s not found", #name);                                        \
+        missing = 1;                                                                                         \
     }
     VK_DEVICE_FNS(X)
 #undef X
@@ -224,8 +234,8 @@ static int open_instance(rt_device *d, int validate)
         return RS_ERR;
     }
     uint32_t loader_version = VK_API_VERSION_1_0;
-    PFN_vkEnumerateInstanceVersion eiv =
-        (PFN_vkEnumerateInstanceVersion)d->vkGetInstanceProcAddr(VK_NULL_HANDLE, "vkEnumerateInstanceVersion");
+    PFN_vkEnumerateInstanceVersion eiv = (PFN_vkEnumerateInstanceVersion)d->vkGetInstanceProcAddr(
+        VK_NULL_HANDLE, "vkEnumerateInstanceVersion");
     if (eiv && eiv(&loader_version) != VK_SUCCESS)
         loader_version = VK_API_VERSION_1_0;
     if (loader_version < VK_API_VERSION_1_1) {
@@ -238,8 +248,10 @@ static int open_instance(rt_device *d, int validate)
     uint32_t n_layers = 0, n_exts = 0;
     VkDebugUtilsMessengerCreateInfoEXT mci = {
         .sType = VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT,
-        .messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT,
-        .messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+        .messageSeverity =
+            VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT,
+        .messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
+                       VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
                        VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT,
         .pfnUserCallback = debug_cb,
         .pUserData = d,
@@ -252,7 +264,8 @@ static int open_instance(rt_device *d, int validate)
         }
         if (!has_instance_ext(d, NULL, VK_EXT_DEBUG_UTILS_EXTENSION_NAME) &&
             !has_instance_ext(d, vl, VK_EXT_DEBUG_UTILS_EXTENSION_NAME)) {
-            rs_error("vk: --validate: instance extension %s is not available", VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+            rs_error("vk: --validate: instance extension %s is not available",
+                     VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
             return RS_ERR;
         }
         layers[n_layers++] = vl;
@@ -334,8 +347,6 @@ static int pick_device(rt_device *d)
         for (uint32_t k = 0; k < nq && q < 0; k++)
             if ((qp[k].queueFlags & VK_QUEUE_GRAPHICS_BIT) && qp[k].queueCount > 0)
                 q = (int)k;
-        if (q >= 0 && i == 0)
-            d->ts_valid_bits = qp[q].timestampValidBits;
         uint32_t tsb = q >= 0 ? qp[q].timestampValidBits : 0;
         free(qp);
         if (q < 0)
@@ -363,7 +374,8 @@ static int pick_device(rt_device *d)
     d->driver_name[0] = d->driver_info[0] = '\0';
     if (d->props.apiVersion >= VK_API_VERSION_1_2 || has_device_ext(d, d->phys, "VK_KHR_driver_properties")) {
         VkPhysicalDeviceDriverProperties dp = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES};
-        VkPhysicalDeviceProperties2 p2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2, .pNext = &dp};
+        VkPhysicalDeviceProperties2 p2 = {.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2,
+                                          .pNext = &dp};
         d->vkGetPhysicalDeviceProperties2(d->phys, &p2);
         snprintf(d->driver_name, sizeof d->driver_name, "%s", dp.driverName);
         snprintf(d->driver_info, sizeof d->driver_info, "%s", dp.driverInfo);
@@ -433,8 +445,8 @@ static int buffer_create(rt_device *d, const char *ctx, VkDeviceSize size, VkBuf
     VK_TRY(d, ctx, d->vkCreateBuffer(d->dev, &bi, NULL, &b->buf));
     VkMemoryRequirements req;
     d->vkGetBufferMemoryRequirements(d->dev, b->buf, &req);
-    if (alloc_memory(d, ctx, req, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT, prefer,
-                     &b->mem))
+    if (alloc_memory(d, ctx, req, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT,
+                     prefer, &b->mem))
         return RS_ERR;
     VK_TRY(d, ctx, d->vkBindBufferMemory(d->dev, b->buf, b->mem, 0));
     VK_TRY(d, ctx, d->vkMapMemory(d->dev, b->mem, 0, VK_WHOLE_SIZE, 0, &b->map));
@@ -555,16 +567,25 @@ int rt_vk_oneshot_end(rt_device *d, const char *ctx)
 static VkFormat vk_format(rt_format f)
 {
     switch (f) {
-    case RT_FMT_RGBA32F: return VK_FORMAT_R32G32B32A32_SFLOAT;
-    case RT_FMT_RGBA16F: return VK_FORMAT_R16G16B16A16_SFLOAT;
-    case RT_FMT_R32F: return VK_FORMAT_R32_SFLOAT;
-    case RT_FMT_R16F: return VK_FORMAT_R16_SFLOAT;
-    case RT_FMT_D32F: return VK_FORMAT_D32_SFLOAT;
-    default: return VK_FORMAT_UNDEFINED;
+    case RT_FMT_RGBA32F:
+        return VK_FORMAT_R32G32B32A32_SFLOAT;
+    case RT_FMT_RGBA16F:
+        return VK_FORMAT_R16G16B16A16_SFLOAT;
+    case RT_FMT_R32F:
+        return VK_FORMAT_R32_SFLOAT;
+    case RT_FMT_R16F:
+        return VK_FORMAT_R16_SFLOAT;
+    case RT_FMT_D32F:
+        return VK_FORMAT_D32_SFLOAT;
+    default:
+        return VK_FORMAT_UNDEFINED;
     }
 }
 
-static int is_half(rt_format f) { return f == RT_FMT_RGBA16F || f == RT_FMT_R16F; }
+static int is_half(rt_format f)
+{
+    return f == RT_FMT_RGBA16F || f == RT_FMT_R16F;
+}
 
 /* Bytes per texel in the Vulkan image (and in the staging buffer). */
 static size_t vk_texel_bytes(rt_format f)
@@ -602,8 +623,9 @@ static int upload_texture(rt_device *d, const rs_texture *tx, vk_image *im, cons
     VkDeviceSize total = 0;
     for (int l = 0; l < levels; l++)
         total += (VkDeviceSize)tx->w[l] * (VkDeviceSize)tx->h[l] * 4u;
-    if (image_create(d, ctx, (uint32_t)tx->w[0], (uint32_t)tx->h[0], (uint32_t)levels, VK_FORMAT_R8G8B8A8_SRGB,
-                     VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT, VK_IMAGE_ASPECT_COLOR_BIT, im))
+    if (image_create(d, ctx, (uint32_t)tx->w[0], (uint32_t)tx->h[0], (uint32_t)levels,
+                     VK_FORMAT_R8G8B8A8_SRGB, VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+                     VK_IMAGE_ASPECT_COLOR_BIT, im))
         return RS_ERR;
     vk_buffer st = {0};
     int rc = buffer_create(d, ctx, total, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, 0, &st);
@@ -625,11 +647,12 @@ static int upload_texture(rt_device *d, const rs_texture *tx, vk_image *im, cons
         rt_vk_barrier(d, d->xcmd, im, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
                       VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_TRANSFER_BIT,
                       VK_ACCESS_TRANSFER_WRITE_BIT);
-        d->vkCmdCopyBufferToImage(d->xcmd, st.buf, im->img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, (uint32_t)levels,
-                                  regions);
-        rt_vk_barrier(d, d->xcmd, im, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
-                      VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
-                      VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
+        d->vkCmdCopyBufferToImage(d->xcmd, st.buf, im->img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                                  (uint32_t)levels, regions);
+        rt_vk_barrier(d, d->xcmd, im, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                      VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
+                      VK_ACCESS_SHADER_READ_BIT);
         rc = rt_vk_oneshot_end(d, ctx);
     }
     buffer_destroy(d, &st);
@@ -644,8 +667,10 @@ static int make_scene_resources(rt_device *d)
     if (s->n_verts > 0 && s->n_indices > 0) {
         VkDeviceSize vb = (VkDeviceSize)s->n_verts * sizeof(rs_vertex);
         VkDeviceSize ib = (VkDeviceSize)s->n_indices * sizeof(uint32_t);
-        if (buffer_create(d, ctx, vb, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, &d->vbo) ||
-            buffer_create(d, ctx, ib, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, &d->ibo))
+        if (buffer_create(d, ctx, vb, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT,
+                          &d->vbo) ||
+            buffer_create(d, ctx, ib, VK_BUFFER_USAGE_INDEX_BUFFER_BIT, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT,
+                          &d->ibo))
             return RS_ERR;
         memcpy(d->vbo.map, s->verts, (size_t)vb);
         memcpy(d->ibo.map, s->indices, (size_t)ib);
@@ -658,8 +683,8 @@ static int make_scene_resources(rt_device *d)
         align = 1;
     d->mat_stride = (sizeof(rs_material_ubo) + align - 1) / align * align;
     d->n_mat_slots = s->n_mats + 1;
-    if (buffer_create(d, ctx, d->mat_stride * (VkDeviceSize)d->n_mat_slots, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
-                      VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, &d->mat_ubo))
+    if (buffer_create(d, ctx, d->mat_stride * (VkDeviceSize)d->n_mat_slots,
+                      VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, &d->mat_ubo))
         return RS_ERR;
     memset(d->mat_ubo.map, 0, (size_t)d->mat_ubo.size);
     for (int i = 0; i < d->n_mat_slots; i++) {
@@ -731,10 +756,21 @@ static int make_scene_resources(rt_device *d)
 
 /* ---- create / destroy ----------------------------------------------------------- */
 
+/* A validation message while tearing down (an object we forgot, a wrong
+ * destroy order) cannot fail the run any more; it is printed as a warning,
+ * which the CLI tests treat as a failure (stderr must stay empty). */
+static void warn_teardown(rt_device *d)
+{
+    if (d->vmsg_set && rs_error_count() == 0) /* after an error line: stay at one line */
+        rs_warn("vk: validation during destroy: %s", d->vmsg);
+    d->vmsg_set = 0;
+}
+
 static void vk_destroy(rt_device *d)
 {
     if (!d)
         return;
+    d->vmsg_set = 0; /* anything earlier was reported by the call that saw it */
     if (d->dev) {
         d->vkDeviceWaitIdle(d->dev);
         for (int i = 0; i < RT_MAX_PASSES; i++)
@@ -764,35 +800,43 @@ static void vk_destroy(rt_device *d)
     }
     free(d->tex);
     free(d->set_store);
+    warn_teardown(d);
     if (d->messenger)
         d->vkDestroyDebugUtilsMessengerEXT(d->inst, d->messenger, NULL);
     if (d->inst)
-        d->vkDestroyInstance(d->inst, NULL);
+        d->vkDestroyInstance(d->inst, NULL); /* the pNext messenger still reports here */
+    warn_teardown(d);
     if (d->lib)
         dlclose(d->lib);
     free(d);
 }
 
-void rt_vk_image_destroy(rt_device *d, vk_image *im) { image_destroy(d, im); }
+void rt_vk_image_destroy(rt_device *d, vk_image *im)
+{
+    image_destroy(d, im);
+}
 
 int rt_vk_image_create(rt_device *d, const char *ctx, uint32_t w, uint32_t h, rt_format f, vk_image *im)
 {
     int depth = rt_format_is_depth(f);
-    VkImageUsageFlags usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
-                              VK_IMAGE_USAGE_TRANSFER_DST_BIT |
-                              (depth ? VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT : VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT);
+    VkImageUsageFlags usage =
+        VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT |
+        (depth ? VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT : VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT);
     return image_create(d, ctx, w, h, 1, vk_format(f), usage,
                         depth ? VK_IMAGE_ASPECT_DEPTH_BIT : VK_IMAGE_ASPECT_COLOR_BIT, im);
 }
 
-VkFormat rt_vk_format(rt_format f) { return vk_format(f); }
+VkFormat rt_vk_format(rt_format f)
+{
+    return vk_format(f);
+}
 
 static int vk_create(const rt_backend_desc *desc, rt_device **out)
 {
     *out = NULL;
     const rt_manifest *m = desc->manifest;
-    if (!m || !desc->scene || desc->width < 1 || desc->height < 1 || desc->rsm_size < 1 ||
-        m->n_passes < 1 || m->n_passes > RT_MAX_PASSES) {
+    if (!m || !desc->scene || desc->width < 1 || desc->height < 1 || desc->rsm_size < 1 || m->n_passes < 1 ||
+        m->n_passes > RT_MAX_PASSES) {
         rs_error("vk: bad backend description (size %dx%d, rsm %d, %d passes)", desc->width, desc->height,
                  desc->rsm_size, m ? m->n_passes : 0);
         return RS_ERR;
@@ -803,20 +847,40 @@ static int vk_create(const rt_backend_desc *desc, rt_device **out)
     d->width = desc->width;
     d->height = desc->height;
     d->rsm_size = desc->rsm_size;
-    d->validate = desc->validate;
+    /* RSMC_VK_VALIDATE=1 validates every device of the process (test suites
+     * that do not pass --validate themselves). */
+    const char *ev = getenv("RSMC_VK_VALIDATE");
+    d->validate = desc->validate || (ev && *ev && strcmp(ev, "0") != 0);
     d->recorded_first = -1;
 
-    if (open_instance(d, desc->validate) || pick_device(d))
+    if (open_instance(d, d->validate) || pick_device(d))
         goto fail;
     int maxdim = (int)d->props.limits.maxImageDimension2D;
-    if (d->width > maxdim || d->height > maxdim || d->rsm_size > maxdim) {
-        rs_error("vk: size %dx%d / rsm.size=%d exceeds maxImageDimension2D %d", d->width, d->height, d->rsm_size,
+    if (d->width > maxdim || d->height > maxdim) {
+        int bad_w = d->width > maxdim;
+        rs_error("%s: %s=%d: beyond the driver's limit %d (vk maxImageDimension2D)",
+                 desc->origin ? desc->origin : "vk", bad_w ? "width" : "height", bad_w ? d->width : d->height,
                  maxdim);
+        goto fail;
+    }
+    if (d->rsm_size > maxdim) {
+        rs_error("%s/manifest.json: rsm.size=%d: beyond the driver's limit %d (vk maxImageDimension2D)",
+                 m->dir, d->rsm_size, maxdim);
         goto fail;
     }
     for (int f = 0; f < RT_FMT_COUNT; f++)
         if (check_format(d, (rt_format)f))
             goto fail;
+    VkFormatProperties srgb;
+    d->vkGetPhysicalDeviceFormatProperties(d->phys, VK_FORMAT_R8G8B8A8_SRGB, &srgb);
+    VkFormatFeatureFlags srgb_need = VK_FORMAT_FEATURE_SAMPLED_IMAGE_BIT |
+                                     VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT |
+                                     VK_FORMAT_FEATURE_TRANSFER_DST_BIT;
+    if ((srgb.optimalTilingFeatures & srgb_need) != srgb_need) {
+        rs_error("vk: format R8G8B8A8_SRGB (albedo textures): device lacks features 0x%x (has 0x%x)",
+                 (unsigned)srgb_need, (unsigned)srgb.optimalTilingFeatures);
+        goto fail;
+    }
 
     VkCommandPoolCreateInfo cpi = {
         .sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO,
@@ -904,12 +968,12 @@ static int lookup_att(rt_device *d, int pass, int att, const char *what, rt_form
     return RS_OK;
 }
 
-#define ALL_WRITE_STAGES                                                                       \
-    (VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT | \
-     VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT |          \
+#define ALL_WRITE_STAGES                                                                                     \
+    (VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT |            \
+     VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT |                     \
      VK_PIPELINE_STAGE_TRANSFER_BIT)
-#define ALL_WRITES                                                                    \
-    (VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT | \
+#define ALL_WRITES                                                                                           \
+    (VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT |                   \
      VK_ACCESS_TRANSFER_WRITE_BIT)
 
 static int vk_read(rt_device *d, int pass, int att, float *dst)
@@ -919,7 +983,8 @@ static int vk_read(rt_device *d, int pass, int att, float *dst)
     if (lookup_att(d, pass, att, "read", &f, &im))
         return RS_ERR;
     char ctx[96];
-    snprintf(ctx, sizeof ctx, "pass '%s': read '%s': ", d->m->passes[pass].name, d->m->passes[pass].outputs[att].name);
+    snprintf(ctx, sizeof ctx, "pass '%s': read '%s': ", d->m->passes[pass].name,
+             d->m->passes[pass].outputs[att].name);
     VkImageLayout rest = rt_vk_rest_layout(f);
     if (rt_vk_oneshot_begin(d, ctx))
         return RS_ERR;
@@ -929,9 +994,10 @@ static int vk_read(rt_device *d, int pass, int att, float *dst)
         .imageSubresource = {im->aspect, 0, 0, 1},
         .imageExtent = {im->w, im->h, 1},
     };
-    d->vkCmdCopyImageToBuffer(d->xcmd, im->img, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, d->staging.buf, 1, &reg);
-    rt_vk_barrier(d, d->xcmd, im, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, rest, VK_PIPELINE_STAGE_TRANSFER_BIT, 0,
-                  VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0);
+    d->vkCmdCopyImageToBuffer(d->xcmd, im->img, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, d->staging.buf, 1,
+                              &reg);
+    rt_vk_barrier(d, d->xcmd, im, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, rest, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                  0, VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0);
     VkBufferMemoryBarrier bb = {
         .sType = VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER,
         .srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT,
@@ -941,8 +1007,8 @@ static int vk_read(rt_device *d, int pass, int att, float *dst)
         .buffer = d->staging.buf,
         .size = VK_WHOLE_SIZE,
     };
-    d->vkCmdPipelineBarrier(d->xcmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, NULL, 1, &bb,
-                            0, NULL);
+    d->vkCmdPipelineBarrier(d->xcmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 0, NULL,
+                            1, &bb, 0, NULL);
     if (rt_vk_oneshot_end(d, ctx))
         return RS_ERR;
     size_t n = (size_t)im->w * im->h * (size_t)rt_format_channels(f);
@@ -982,9 +1048,11 @@ static int vk_upload(rt_device *d, int pass, int att, const float *data)
         .imageSubresource = {im->aspect, 0, 0, 1},
         .imageExtent = {im->w, im->h, 1},
     };
-    d->vkCmdCopyBufferToImage(d->xcmd, d->staging.buf, im->img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &reg);
+    d->vkCmdCopyBufferToImage(d->xcmd, d->staging.buf, im->img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1,
+                              &reg);
     rt_vk_barrier(d, d->xcmd, im, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, rest, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                  VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT);
+                  VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
+                  VK_ACCESS_SHADER_READ_BIT);
     return rt_vk_oneshot_end(d, ctx);
 }
 
@@ -1014,8 +1082,9 @@ static int vk_render(rt_device *d, const rs_frame_ubo *frame, int first_pass, do
         return RS_OK;
     uint64_t ts[2 * RT_MAX_PASSES];
     uint32_t q0 = 2u * (uint32_t)first_pass, nq = 2u * (uint32_t)(m->n_passes - first_pass);
-    VK_TRY(d, "render: ", d->vkGetQueryPoolResults(d->dev, d->qpool, q0, nq, sizeof ts, ts + q0, sizeof(uint64_t),
-                                                    VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+    VK_TRY(d, "render: ",
+           d->vkGetQueryPoolResults(d->dev, d->qpool, q0, nq, nq * sizeof(uint64_t), ts + q0,
+                                    sizeof(uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
     uint64_t mask = d->ts_valid_bits >= 64 ? ~0ull : (1ull << d->ts_valid_bits) - 1;
     for (int i = first_pass; i < m->n_passes; i++) {
         uint64_t t0 = ts[2 * i] & mask, t1 = ts[2 * i + 1] & mask;

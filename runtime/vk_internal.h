@@ -9,6 +9,7 @@
 
 #include "backend.h"
 
+// clang-format off
 /* Loaded with vkGetInstanceProcAddr(NULL, ...). */
 #define VK_GLOBAL_FNS(X) X(vkCreateInstance) X(vkEnumerateInstanceLayerProperties) \
     X(vkEnumerateInstanceExtensionProperties)
@@ -44,6 +45,7 @@
     X(vkCmdDraw) X(vkCmdDrawIndexed) X(vkCmdPipelineBarrier)                                   \
     X(vkCmdCopyImageToBuffer) X(vkCmdCopyBufferToImage)                                        \
     X(vkCmdClearColorImage) X(vkCmdClearDepthStencilImage)
+// clang-format on
 
 /* A host-visible, coherent buffer, mapped for its whole life. */
 typedef struct vk_buffer {
@@ -141,16 +143,16 @@ int rt_vk_image_create(rt_device *d, const char *ctx, uint32_t w, uint32_t h, rt
 void rt_vk_image_destroy(rt_device *d, vk_image *im);
 
 /* vk_pass.c */
-int rt_vk_make_passes(rt_device *d);       /* attachments (cleared), render passes, pipelines, sets */
+int rt_vk_make_passes(rt_device *d); /* attachments (cleared), render passes, pipelines, sets */
 void rt_vk_pass_deinit(rt_device *d, vk_pass *p);
 int rt_vk_record(rt_device *d, int first_pass); /* records d->cmd */
 
 /* Returns the error line for a failed call, naming the function. */
-#define VK_TRY(d, ctx, call)                                            \
-    do {                                                                \
-        VkResult vr_ = (call);                                          \
-        if (vr_ != VK_SUCCESS)                                          \
-            return rt_vk_fail((d), (ctx), rt_vk_call_name(#call), vr_); \
+#define VK_TRY(d, ctx, call)                                                                                 \
+    do {                                                                                                     \
+        VkResult vr_ = (call);                                                                               \
+        if (vr_ != VK_SUCCESS)                                                                               \
+            return rt_vk_fail((d), (ctx), rt_vk_call_name(#call), vr_);                                      \
     } while (0)
 
 #endif

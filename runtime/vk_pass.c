@@ -52,11 +52,33 @@ static unsigned spv_input_locations(const uint32_t *w, size_t n)
     return mask;
 }
 
+/* Word offset of the first instruction that overruns the module, 0 if the
+ * module is well formed at the instruction level. Drivers and the
+ * validation layer may read past the end of a truncated module. */
+static size_t spv_overrun(const uint32_t *w, size_t n)
+{
+    size_t i = 5;
+    while (i < n) {
+        uint32_t wc = w[i] >> 16;
+        if (wc == 0 || i + wc > n)
+            return i;
+        i += wc;
+    }
+    return 0;
+}
+
 static int make_module(rt_device *d, const char *ctx, const char *stage, const rt_stage_code *c,
                        VkShaderModule *out)
 {
     if (!c->spv_vk || c->spv_vk_words < 5) {
         rs_error("vk: %s%s shader: the manifest has no Vulkan SPIR-V", ctx, stage);
+        return RS_ERR;
+    }
+    size_t bad = c->spv_vk[0] == 0x07230203u ? spv_overrun(c->spv_vk, c->spv_vk_words) : 0;
+    if (c->spv_vk[0] != 0x07230203u || bad) {
+        rs_error("vk: %s%s shader: malformed SPIR-V (%s %zu of %zu words)", ctx, stage,
+                 bad ? "instruction overruns the module at word" : "bad magic number, word", bad,
+                 c->spv_vk_words);
         return RS_ERR;
     }
     VkShaderModuleCreateInfo ci = {
@@ -85,8 +107,14 @@ void rt_vk_pass_deinit(rt_device *d, vk_pass *p)
     memset(p, 0, sizeof *p);
 }
 
-static int is_scene(const rt_pass_desc *p) { return p->draw != RT_DRAW_FULLSCREEN; }
-static int uses_material(const rt_pass_desc *p) { return is_scene(p) && p->uses_material; }
+static int is_scene(const rt_pass_desc *p)
+{
+    return p->draw != RT_DRAW_FULLSCREEN;
+}
+static int uses_material(const rt_pass_desc *p)
+{
+    return is_scene(p) && p->uses_material;
+}
 
 static int make_render_pass(rt_device *d, const char *ctx, int pi)
 {
@@ -133,12 +161,14 @@ static int make_render_pass(rt_device *d, const char *ctx, int pi)
     const VkPipelineStageFlags att_stages = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT |
                                             VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT |
                                             VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
-    const VkAccessFlags att_writes = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+    const VkAccessFlags att_writes =
+        VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
     VkSubpassDependency dep[2] = {
         {
             .srcSubpass = VK_SUBPASS_EXTERNAL,
             .dstSubpass = 0,
-            .srcStageMask = att_stages | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+            .srcStageMask =
+                att_stages | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
             .srcAccessMask = att_writes | VK_ACCESS_TRANSFER_WRITE_BIT,
             .dstStageMask = att_stages | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
             .dstAccessMask = att_writes | VK_ACCESS_COLOR_ATTACHMENT_READ_BIT |
@@ -185,13 +215,14 @@ static int make_layout(rt_device *d, const char *ctx, int pi)
     const VkShaderStageFlags st = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
     b[n++] = (VkDescriptorSetLayoutBinding){RS_BINDING_FRAME, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, st, NULL};
     if (uses_material(p)) {
-        b[n++] = (VkDescriptorSetLayoutBinding){RS_BINDING_MATERIAL, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC, 1, st,
-                                                NULL};
-        b[n++] = (VkDescriptorSetLayoutBinding){RS_BINDING_ALBEDO, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
-                                                VK_SHADER_STAGE_FRAGMENT_BIT, NULL};
+        b[n++] = (VkDescriptorSetLayoutBinding){RS_BINDING_MATERIAL,
+                                                VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC, 1, st, NULL};
+        b[n++] = (VkDescriptorSetLayoutBinding){RS_BINDING_ALBEDO, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                                                1, VK_SHADER_STAGE_FRAGMENT_BIT, NULL};
     }
     if (p->uses_params)
-        b[n++] = (VkDescriptorSetLayoutBinding){RS_BINDING_PARAMS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, st, NULL};
+        b[n++] =
+            (VkDescriptorSetLayoutBinding){RS_BINDING_PARAMS, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, st, NULL};
     for (int k = 0; k < p->n_inputs; k++)
         b[n++] = (VkDescriptorSetLayoutBinding){(uint32_t)p->inputs[k].binding,
                                                 VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
@@ -343,11 +374,13 @@ static int clear_attachments(rt_device *d)
             VkImageSubresourceRange range = {im->aspect, 0, 1, 0, 1};
             if (rt_format_is_depth(f)) {
                 VkClearDepthStencilValue v = {p->outputs[a].clear[0], 0};
-                d->vkCmdClearDepthStencilImage(d->xcmd, im->img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &v, 1, &range);
+                d->vkCmdClearDepthStencilImage(d->xcmd, im->img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &v, 1,
+                                               &range);
             } else {
                 VkClearColorValue v;
                 memcpy(v.float32, p->outputs[a].clear, sizeof v.float32);
-                d->vkCmdClearColorImage(d->xcmd, im->img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &v, 1, &range);
+                d->vkCmdClearColorImage(d->xcmd, im->img, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &v, 1,
+                                        &range);
             }
             rt_vk_barrier(d, d->xcmd, im, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, rt_vk_rest_layout(f),
                           VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
@@ -431,7 +464,8 @@ static int make_sets(rt_device *d)
                                                  .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
                                                  .pBufferInfo = &bi[nb++]};
                 const vk_image *t = k < d->n_tex ? &d->tex[k] : &d->white;
-                ii[nimg] = (VkDescriptorImageInfo){d->smp_albedo, t->view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+                ii[nimg] =
+                    (VkDescriptorImageInfo){d->smp_albedo, t->view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
                 w[nw++] = (VkWriteDescriptorSet){.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET,
                                                  .dstSet = set,
                                                  .dstBinding = RS_BINDING_ALBEDO,
@@ -476,7 +510,8 @@ int rt_vk_make_passes(rt_device *d)
         snprintf(ctx, sizeof ctx, "pass '%s': ", p->name);
         vp->w = (uint32_t)(p->size == RT_SIZE_RSM ? d->rsm_size : d->width);
         vp->h = (uint32_t)(p->size == RT_SIZE_RSM ? d->rsm_size : d->height);
-        if (p->n_outputs < 1 || p->n_outputs > RT_MAX_ATTACHMENTS || p->n_inputs < 0 || p->n_inputs > RT_MAX_INPUTS) {
+        if (p->n_outputs < 1 || p->n_outputs > RT_MAX_ATTACHMENTS || p->n_inputs < 0 ||
+            p->n_inputs > RT_MAX_INPUTS) {
             rs_error("vk: %s%d outputs, %d inputs, want 1..%d, 0..%d", ctx, p->n_outputs, p->n_inputs,
                      RT_MAX_ATTACHMENTS, RT_MAX_INPUTS);
             return RS_ERR;
@@ -485,8 +520,8 @@ int rt_vk_make_passes(rt_device *d)
             const rt_input_desc *in = &p->inputs[k];
             if (in->pass < 0 || in->pass >= i || in->attachment < 0 ||
                 in->attachment >= m->passes[in->pass].n_outputs || in->binding < RS_BINDING_FIRST_INPUT) {
-                rs_error("vk: %sinput '%s': pass %d attachment %d binding %d is not an earlier pass's output", ctx,
-                         in->sampler, in->pass, in->attachment, in->binding);
+                rs_error("vk: %sinput '%s': pass %d attachment %d binding %d is not an earlier pass's output",
+                         ctx, in->sampler, in->pass, in->attachment, in->binding);
                 return RS_ERR;
             }
         }
@@ -520,7 +555,8 @@ int rt_vk_record(rt_device *d, int first_pass)
     VkCommandBufferBeginInfo bi = {.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
     VK_TRY(d, "render: ", d->vkBeginCommandBuffer(cb, &bi));
     if (d->qpool)
-        d->vkCmdResetQueryPool(cb, d->qpool, 2u * (uint32_t)first_pass, 2u * (uint32_t)(m->n_passes - first_pass));
+        d->vkCmdResetQueryPool(cb, d->qpool, 2u * (uint32_t)first_pass,
+                               2u * (uint32_t)(m->n_passes - first_pass));
     for (int i = first_pass; i < m->n_passes; i++) {
         const rt_pass_desc *p = &m->passes[i];
         vk_pass *vp = &d->pass[i];
@@ -545,15 +581,16 @@ int rt_vk_record(rt_device *d, int first_pass)
         d->vkCmdBeginRenderPass(cb, &rbi, VK_SUBPASS_CONTENTS_INLINE);
         d->vkCmdBindPipeline(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->pipe);
         if (!is_scene(p)) {
-            d->vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->layout, 0, 1, &vp->sets[0], 0, NULL);
+            d->vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->layout, 0, 1, &vp->sets[0], 0,
+                                       NULL);
             d->vkCmdDraw(cb, 3, 1, 0, 0);
         } else if (d->vbo.buf && d->ibo.buf) {
             VkDeviceSize zero = 0;
             d->vkCmdBindVertexBuffers(cb, 0, 1, &d->vbo.buf, &zero);
             d->vkCmdBindIndexBuffer(cb, d->ibo.buf, 0, VK_INDEX_TYPE_UINT32);
             if (!uses_material(p))
-                d->vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->layout, 0, 1, &vp->sets[0], 0,
-                                           NULL);
+                d->vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->layout, 0, 1,
+                                           &vp->sets[0], 0, NULL);
             for (int k = 0; k < s->n_draws; k++) {
                 const rs_draw *dr = &s->draws[k];
                 if (dr->index_count == 0 || (uint64_t)dr->first_index + dr->index_count > s->n_indices)
@@ -563,8 +600,8 @@ int rt_vk_record(rt_device *d, int first_pass)
                     int t = mi < s->n_mats ? s->mats[mi].texture : -1;
                     int set = t >= 0 && t < d->n_tex ? t : d->n_tex;
                     uint32_t off = (uint32_t)((VkDeviceSize)mi * d->mat_stride);
-                    d->vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->layout, 0, 1, &vp->sets[set],
-                                               1, &off);
+                    d->vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->layout, 0, 1,
+                                               &vp->sets[set], 1, &off);
                 }
                 d->vkCmdDrawIndexed(cb, dr->index_count, 1, dr->first_index, 0, 0);
             }

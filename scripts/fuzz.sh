@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Runs every libFuzzer target for FUZZ_SECONDS each, from its seed corpus in
 # tests/fuzz/corpus/TARGET (new inputs go to build-fuzz/corpus/TARGET).
-# Crashing inputs are saved to tests/fuzz/crashes/ to become regression tests.
+# Crashing inputs are saved to tests/fuzz/crashes/ to become regression tests
+# (tests/cli/fuzz_replay.sh replays them in `make test`).
+# FUZZ_TARGETS="fuzz_model fuzz_specialize" runs only those targets. Targets
+# run one after another (each is single-process: the machine is shared).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build-fuzz}
@@ -12,6 +15,9 @@ mkdir -p tests/fuzz/crashes
 fail=0
 for bin in "$BUILD"/fuzz/fuzz_*; do
     t=$(basename "$bin")
+    if [ -n "${FUZZ_TARGETS:-}" ] && [[ " $FUZZ_TARGETS " != *" $t "* ]]; then
+        continue
+    fi
     work="$BUILD/corpus/$t"
     mkdir -p "$work"
     seed="tests/fuzz/corpus/$t"

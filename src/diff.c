@@ -42,17 +42,23 @@
  * flip at a comparison edge), so 0.02 absolute with 0.5 % of pixels allowed
  * to exceed it. Geometry kinds allow 0.1 % of pixels (silhouette edges where
  * two rasterisers may pick different triangles). lightpos is computed from
- * matrices (float32), 1e-4 absolute. */
+ * matrices (float32), 1e-4 absolute.
+ * First measurements (2026-12-14, llvmpipe / lavapipe, largest typed error
+ * over the whole image): Cornell 160x160 gl vs vk: position 5.4e-7 rel,
+ * normal 0.024 deg, depth 6e-8, lightpos 5e-7, ao 0, colour 0.014 (one RSM
+ * texel of 1M differs in coverage); gl vs gl-spirv: colour 2.4e-4; bunny /
+ * sponza 256x256 gl vs vk: position <= 6e-5 rel, ao 0.25 on 0.026 % of the
+ * pixels (sponza), colour 0.039 on 0.0015 % (bunny). The conference room
+ * differs on 24 % of its pixels between GLSL and SPIR-V (coplanar faces with
+ * opposite normals z-fighting with culling off), beyond any tolerance. */
 static const rs_tol default_tol[RS_KIND_COUNT] = {
-    [RS_KIND_POSITION] = {1e-4, 0.001},  /* relative to the scene extent */
-    [RS_KIND_NORMAL] = {0.5, 0.001},     /* degrees */
-    [RS_KIND_DEPTH] = {1e-5, 0.001},     /* absolute */
-    [RS_KIND_AO] = {0.02, 0.005},        /* absolute */
-    [RS_KIND_COLOR] = {0.02, 0.005},     /* absolute, linear HDR */
-    [RS_KIND_FLUX] = {0.02, 0.005},
-    [RS_KIND_ALBEDO] = {0.02, 0.005},
-    [RS_KIND_LIGHTPOS] = {1e-4, 0.001},
-    [RS_KIND_EMISSIVE] = {0.02, 0.005},
+    [RS_KIND_POSITION] = {1e-4, 0.001}, /* relative to the scene extent */
+    [RS_KIND_NORMAL] = {0.5, 0.001},    /* degrees */
+    [RS_KIND_DEPTH] = {1e-5, 0.001},    /* absolute */
+    [RS_KIND_AO] = {0.02, 0.005},       /* absolute */
+    [RS_KIND_COLOR] = {0.02, 0.005},    /* absolute, linear HDR */
+    [RS_KIND_FLUX] = {0.02, 0.005},     [RS_KIND_ALBEDO] = {0.02, 0.005},
+    [RS_KIND_LIGHTPOS] = {1e-4, 0.001}, [RS_KIND_EMISSIVE] = {0.02, 0.005},
 };
 
 static const char *const kind_names[RS_KIND_COUNT] = {
@@ -143,8 +149,8 @@ static int tol_ini_handler(void *user, const char *section, const char *name, co
     const char *want_key = kind == RS_KIND_POSITION ? "rel" : kind == RS_KIND_NORMAL ? "degrees" : "abs";
     int is_fraction = !strcmp(name, "fraction");
     if (!is_fraction && strcmp(name, want_key)) {
-        snprintf(c->why, sizeof(c->why), "[%s] %s=%s: unknown key, want %s or fraction", section, name,
-                 value, want_key);
+        snprintf(c->why, sizeof(c->why), "[%s] %s=%s: unknown key, want %s or fraction", section, name, value,
+                 want_key);
         return 0;
     }
     double v;
@@ -241,8 +247,8 @@ static double angle_deg(const float *a, const float *b)
     return atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz) * (180.0 / M_PI);
 }
 
-void rs_diff_layers(const rs_layer *a, const rs_layer *b, rs_tol_kind kind, rs_tol tol,
-                    double extent, rs_metrics *m, float *err)
+void rs_diff_layers(const rs_layer *a, const rs_layer *b, rs_tol_kind kind, rs_tol tol, double extent,
+                    rs_metrics *m, float *err)
 {
     assert(a->w == b->w && a->h == b->h && a->channels == b->channels);
     memset(m, 0, sizeof(*m));
@@ -342,7 +348,7 @@ void rs_diff_heat_rgb(const float *err, int w, int h, uint8_t *out)
 
 typedef struct pass_img {
     char name[32];
-    int present;   /* file exists */
+    int present; /* file exists */
     rs_layer *layers;
     int n;
 } pass_img;
@@ -493,8 +499,8 @@ static const char *status_word(const rs_diff_row *r, int same)
 
 void rs_diff_print_table(FILE *f, const rs_diff_result *r)
 {
-    fprintf(f, "%-9s %-9s %10s %10s %8s %7s %-10s %-26s %s\n", "pass", "attach", "max abs", "rmse",
-            "psnr", "fail%", "worst x,y", "worst ch: A / B", "result");
+    fprintf(f, "%-9s %-9s %10s %10s %8s %7s %-10s %-26s %s\n", "pass", "attach", "max abs", "rmse", "psnr",
+            "fail%", "worst x,y", "worst ch: A / B", "result");
     for (int i = 0; i < r->n_rows; i++) {
         const rs_diff_row *row = &r->rows[i];
         if (row->status == RS_ROW_MISSING || row->status == RS_ROW_MISMATCH) {
@@ -604,8 +610,8 @@ static int write_heat(const char *path, const float *err, int w, int h)
 
 static void usage_err(const char *msg, const char *arg)
 {
-    rs_error("diff: %s%s%s (usage: rsmc diff RUN_A RUN_B [-o DIR] [--tolerances FILE.ini] [--same])",
-             msg, arg ? " " : "", arg ? arg : "");
+    rs_error("diff: %s%s%s (usage: rsmc diff RUN_A RUN_B [-o DIR] [--tolerances FILE.ini] [--same])", msg,
+             arg ? " " : "", arg ? arg : "");
 }
 
 static void add_row(rs_diff_result *r, int *cap, const rs_diff_row *row)
@@ -622,7 +628,7 @@ static void add_row(rs_diff_result *r, int *cap, const rs_diff_row *row)
 static int att_rank(const char *n)
 {
     static const char *const order[] = {"position", "normal", "flux", "albedo", "lightpos",
-                                        "emissive", "depth", "ao", "color"};
+                                        "emissive", "depth",  "ao",   "color"};
     for (size_t i = 0; i < RS_COUNT(order); i++)
         if (!strcmp(order[i], n))
             return (int)i;
@@ -684,16 +690,16 @@ static int diff_pass(rs_diff_result *r, int *cap, const pass_img *pa, const pass
         }
         if (!la || !lb) {
             row.status = RS_ROW_MISSING;
-            snprintf(row.note, sizeof(row.note), "attachment %s.%s missing in run %s", pa->name,
-                     att, la ? r->label_b : r->label_a);
+            snprintf(row.note, sizeof(row.note), "attachment %s.%s missing in run %s", pa->name, att,
+                     la ? r->label_b : r->label_a);
         } else if (la->w != lb->w || la->h != lb->h) {
             row.status = RS_ROW_MISMATCH;
-            snprintf(row.note, sizeof(row.note), "attachment %s.%s: size %dx%d vs %dx%d", pa->name,
-                     att, la->w, la->h, lb->w, lb->h);
+            snprintf(row.note, sizeof(row.note), "attachment %s.%s: size %dx%d vs %dx%d", pa->name, att,
+                     la->w, la->h, lb->w, lb->h);
         } else if (la->channels != lb->channels) {
             row.status = RS_ROW_MISMATCH;
-            snprintf(row.note, sizeof(row.note), "attachment %s.%s: %d channels vs %d", pa->name,
-                     att, la->channels, lb->channels);
+            snprintf(row.note, sizeof(row.note), "attachment %s.%s: %d channels vs %d", pa->name, att,
+                     la->channels, lb->channels);
         } else {
             float *err = rs_malloc(sizeof(float) * (size_t)la->w * la->h);
             rs_diff_layers(la, lb, row.kind, row.tol, 0, &row.m, err);
@@ -823,8 +829,12 @@ int diff_main(int argc, char **argv)
         return RS_EXIT_BAD_INPUT;
     }
 
-    rs_diff_result r = {.title = same ? "rsmc diff --same" : "rsmc diff", .label_a = "A",
-                        .label_b = "B", .run_a = runs[0], .run_b = runs[1], .same = same};
+    rs_diff_result r = {.title = same ? "rsmc diff --same" : "rsmc diff",
+                        .label_a = "A",
+                        .label_b = "B",
+                        .run_a = runs[0],
+                        .run_b = runs[1],
+                        .same = same};
     run_info(runs[0], r.info_a, sizeof(r.info_a));
     run_info(runs[1], r.info_b, sizeof(r.info_b));
     rs_stage st = {0};
@@ -865,8 +875,8 @@ int diff_main(int argc, char **argv)
     if (r.first_diverging[0])
         printf("first diverging pass: %s\n", r.first_diverging);
     if (same)
-        printf("diff --same: %d attachments, %d bit-identical, %d differ%s\n", r.n_rows, r.n_within,
-               r.n_over, r.n_over ? " (nondeterminism)" : "");
+        printf("diff --same: %d attachments, %d bit-identical, %d differ%s\n", r.n_rows, r.n_within, r.n_over,
+               r.n_over ? " (nondeterminism)" : "");
     printf("diff: %d attachments, %d within tolerance, %d over\n", r.n_rows, r.n_within, r.n_over);
     free(r.rows);
     return r.n_over ? 1 : 0;

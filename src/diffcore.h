@@ -75,28 +75,28 @@ const char *rs_tol_kind_name(rs_tol_kind k);        /* "position" ... */
 const char *rs_tol_unit(rs_tol_kind k);             /* "rel" "deg" "abs" */
 
 typedef struct rs_metrics {
-    long n_pix;        /* pixels compared */
-    double max_abs;    /* over every channel value */
-    double rmse;       /* over every channel value */
-    double peak;       /* PSNR peak: max |A|, or 1 where A is all zero */
-    double psnr;       /* dB; only meaningful when !identical */
-    int identical;     /* every value equal (PSNR infinite) */
-    double max_err;    /* largest typed per-pixel error */
-    double extent;     /* position: the scene extent used; else 0 */
-    long n_fail;       /* pixels with error > tol.value */
-    double fail_frac;  /* n_fail / n_pix */
+    long n_pix;           /* pixels compared */
+    double max_abs;       /* over every channel value */
+    double rmse;          /* over every channel value */
+    double peak;          /* PSNR peak: max |A|, or 1 where A is all zero */
+    double psnr;          /* dB; only meaningful when !identical */
+    int identical;        /* every value equal (PSNR infinite) */
+    double max_err;       /* largest typed per-pixel error */
+    double extent;        /* position: the scene extent used; else 0 */
+    long n_fail;          /* pixels with error > tol.value */
+    double fail_frac;     /* n_fail / n_pix */
     int worst_x, worst_y; /* pixel with the largest typed error (first in scan order) */
     int channels;
     float worst_a[4], worst_b[4];
-    int within;        /* fail_frac <= tol.fraction */
+    int within; /* fail_frac <= tol.fraction */
 } rs_metrics;
 
 /* Compares two layers of equal size and channel count (asserted). ERR, when
  * not NULL, receives w*h per-pixel values error / tol.value (tol.value 0:
  * 0 for equal pixels, 1e30 otherwise). EXTENT > 0 overrides the position
  * extent (ref passes the GPU run's); 0 computes it from A. */
-void rs_diff_layers(const rs_layer *a, const rs_layer *b, rs_tol_kind kind, rs_tol tol,
-                    double extent, rs_metrics *m, float *err);
+void rs_diff_layers(const rs_layer *a, const rs_layer *b, rs_tol_kind kind, rs_tol tol, double extent,
+                    rs_metrics *m, float *err);
 
 /* Position extent: diagonal of the bounding box of the pixels whose alpha
  * (channel 3) > 0.5; 1 when there are none or the layer has < 3 channels. */
@@ -110,9 +110,9 @@ void rs_diff_heat_rgb(const float *err, int w, int h, uint8_t *out);
 /* ---- one diff, as the report sees it ---- */
 typedef enum {
     RS_ROW_WITHIN = 0,
-    RS_ROW_OVER,          /* over tolerance / not bit-identical (--same) */
-    RS_ROW_MISSING,       /* pass or attachment missing in one run */
-    RS_ROW_MISMATCH       /* size or channel count differ */
+    RS_ROW_OVER,    /* over tolerance / not bit-identical (--same) */
+    RS_ROW_MISSING, /* pass or attachment missing in one run */
+    RS_ROW_MISMATCH /* size or channel count differ */
 } rs_row_status;
 
 typedef struct rs_diff_row {
@@ -121,17 +121,17 @@ typedef struct rs_diff_row {
     rs_tol_kind kind;
     rs_tol tol;
     rs_row_status status;
-    char note[192];     /* why it failed, for MISSING/MISMATCH */
-    rs_metrics m;       /* valid for WITHIN/OVER */
+    char note[192];                         /* why it failed, for MISSING/MISMATCH */
+    rs_metrics m;                           /* valid for WITHIN/OVER */
     char img_a[160], img_b[160], heat[160]; /* paths relative to the report, "" if none */
 } rs_diff_row;
 
 typedef struct rs_diff_result {
-    const char *title;  /* "rsmc diff" / "rsmc ref" */
+    const char *title;             /* "rsmc diff" / "rsmc ref" */
     const char *label_a, *label_b; /* "A", "B" or "GPU", "CPU" */
     const char *run_a, *run_b;
     char info_a[256], info_b[256]; /* backend, variant key, size */
-    int same;           /* --same: bit-identity gate */
+    int same;                      /* --same: bit-identity gate */
     int n_rows;
     rs_diff_row *rows;
     int n_within, n_over;

@@ -7,11 +7,13 @@
 
 static void usage(FILE *f)
 {
-    fputs("usage: rsmc gen   [VARIANT.ini] [--preset seed] [--set key=value]... -o DIR\n"
+    fputs("usage: rsmc gen   [VARIANT.ini] [--preset seed] [--set key=value]... [--mode baked|dynamic]\n"
+          "                  [--glsl 450|410] [-O] [--cache DIR | --no-cache] [--sweep key=v1,v2,...]... -o DIR\n"
           "       rsmc gen   --poisson N [--seed S]\n"
-          "       rsmc run   --shaders DIR --backend gl|vk|gl-spirv SCENE.ini|MODEL [-W w -H h] -o DIR\n"
-          "       rsmc diff  RUN_A RUN_B [-o DIR]\n"
-          "       rsmc ref   RUN [-o DIR]\n"
+          "       rsmc run   --shaders DIR --backend gl|vk|gl-spirv SCENE.ini|MODEL [-W w -H h]\n"
+          "                  [--frames N] [--validate] [--inputs-from RUN] -o DIR\n"
+          "       rsmc diff  RUN_A RUN_B [-o DIR] [--tolerances FILE.ini] [--same]\n"
+          "       rsmc ref   RUN [-o DIR] [--full | --samples N] [--seed S] [--tolerances FILE.ini]\n"
           "       rsmc bench [--quick] [-o DIR]\n"
           "       rsmc --version\n",
           f);

@@ -16,10 +16,8 @@ static const struct {
     const char *name;
     int channels, depth, bytes;
 } formats[RT_FMT_COUNT] = {
-    [RT_FMT_RGBA32F] = {"rgba32f", 4, 0, 16},
-    [RT_FMT_RGBA16F] = {"rgba16f", 4, 0, 8},
-    [RT_FMT_R32F] = {"r32f", 1, 0, 4},
-    [RT_FMT_R16F] = {"r16f", 1, 0, 2},
+    [RT_FMT_RGBA32F] = {"rgba32f", 4, 0, 16}, [RT_FMT_RGBA16F] = {"rgba16f", 4, 0, 8},
+    [RT_FMT_R32F] = {"r32f", 1, 0, 4},        [RT_FMT_R16F] = {"r16f", 1, 0, 2},
     [RT_FMT_D32F] = {"d32f", 1, 1, 4},
 };
 
@@ -93,7 +91,8 @@ static const char *get_str(const cJSON *o, const char *key)
 static int get_int(const cJSON *o, const char *key, int *out)
 {
     const cJSON *it = cJSON_GetObjectItemCaseSensitive(o, key);
-    if (!cJSON_IsNumber(it) || it->valuedouble != floor(it->valuedouble))
+    if (!cJSON_IsNumber(it) || it->valuedouble != floor(it->valuedouble) ||
+        fabs(it->valuedouble) > 2147483647.0)
         return RS_ERR;
     *out = (int)it->valuedouble;
     return RS_OK;
@@ -111,6 +110,8 @@ static int get_bool(const cJSON *o, const char *key, int *out)
 /* The float whose shortest text reads back as D (see rs_fmt_float). */
 static float json_float(double d)
 {
+    if (!(fabs(d) <= 3.4028234663852886e38))
+        return d > 0 ? INFINITY : -INFINITY;
     float f0 = (float)d;
     float cand[3] = {f0, nextafterf(f0, -INFINITY), nextafterf(f0, INFINITY)};
     for (int i = 0; i < 3; i++) {
@@ -182,16 +183,19 @@ static int load_sets(const loader *L, const cJSON *root, rs_bake *b)
     const cJSON *sets = cJSON_GetObjectItemCaseSensitive(root, "sets");
     if (!cJSON_IsObject(sets))
         return bad(L, "sets: missing");
-    if (load_pointset(L, sets, "rsm", &b->rsm) != RS_OK || load_pointset(L, sets, "pcss", &b->pcss) != RS_OK ||
+    if (load_pointset(L, sets, "rsm", &b->rsm) != RS_OK ||
+        load_pointset(L, sets, "pcss", &b->pcss) != RS_OK ||
         load_pointset(L, sets, "blocker", &b->blocker) != RS_OK)
         return RS_ERR;
     const cJSON *k = cJSON_GetObjectItemCaseSensitive(sets, "ssao_kernel");
-    if (!cJSON_IsObject(k) || get_int(k, "count", &b->kernel_n) != RS_OK || b->kernel_n < 0 || b->kernel_n > 65536)
+    if (!cJSON_IsObject(k) || get_int(k, "count", &b->kernel_n) != RS_OK || b->kernel_n < 0 ||
+        b->kernel_n > 65536)
         return bad(L, "sets.ssao_kernel: want an object with a count");
     if (get_floats(L, k, "points", 3 * b->kernel_n, &b->kernel, "sets.ssao_kernel") != RS_OK)
         return RS_ERR;
     const cJSON *nz = cJSON_GetObjectItemCaseSensitive(sets, "ssao_noise");
-    if (!cJSON_IsObject(nz) || get_int(nz, "size", &b->noise_m) != RS_OK || b->noise_m < 0 || b->noise_m > 256)
+    if (!cJSON_IsObject(nz) || get_int(nz, "size", &b->noise_m) != RS_OK || b->noise_m < 0 ||
+        b->noise_m > 256)
         return bad(L, "sets.ssao_noise: want an object with a size");
     return get_floats(L, nz, "vectors", 2 * b->noise_m * b->noise_m, &b->noise, "sets.ssao_noise");
 }
@@ -201,6 +205,12 @@ static void *load_checked(const loader *L, const char *rel, const char *want_has
 {
     if (!rel || !want_hash) {
         rs_error("%s: shader entry without a file or hash", L->mpath);
+        return NULL;
+    }
+    /* files live inside DIR: no absolute paths, no ".." components */
+    if (rel[0] == '/' || !strcmp(rel, "..") || !strncmp(rel, "../", 3) || strstr(rel, "/../") ||
+        (strlen(rel) >= 3 && !strcmp(rel + strlen(rel) - 3, "/.."))) {
+        rs_error("%s: file=%s, want a path inside %s", L->mpath, rel, L->dir);
         return NULL;
     }
     char *path = rs_path_join(L->dir, rel);
@@ -260,13 +270,11 @@ static int load_stage(const loader *L, const cJSON *shaders, const char *stage, 
     code->spv_gl = load_spv(L, get_str(o, "spv_gl"), get_str(h, "spv_gl"), &code->spv_gl_words);
     if (!code->spv_gl)
         return RS_ERR;
-    /* glsl410 (optional) is checked but not kept: rt_stage_code has no slot for it */
     const char *g410 = get_str(o, "glsl410");
     if (g410) {
-        void *t = load_checked(L, g410, get_str(h, "glsl410"), &len);
-        if (!t)
+        code->glsl410 = load_checked(L, g410, get_str(h, "glsl410"), &len);
+        if (!code->glsl410)
             return RS_ERR;
-        free(t);
     }
     return RS_OK;
 }
@@ -314,8 +322,8 @@ static int load_pass(const loader *L, rt_manifest *m, const cJSON *po, int index
         rt_attachment_desc *a = &p->outputs[p->n_outputs];
         const char *an = get_str(it, "name"), *fmt = get_str(it, "format");
         if (!an || strlen(an) >= sizeof a->name || rt_format_from_name(fmt, &a->format) != RS_OK) {
-            rs_error("%s: pass '%s': output %d: format=%s, want rgba32f, rgba16f, r32f, r16f or d32f", L->mpath,
-                     name, p->n_outputs, fmt ? fmt : "(missing)");
+            rs_error("%s: pass '%s': output %d: format=%s, want rgba32f, rgba16f, r32f, r16f or d32f",
+                     L->mpath, name, p->n_outputs, fmt ? fmt : "(missing)");
             return RS_ERR;
         }
         snprintf(a->name, sizeof a->name, "%s", an);
@@ -338,7 +346,8 @@ static int load_pass(const loader *L, rt_manifest *m, const cJSON *po, int index
     cJSON_ArrayForEach(it, ins)
     {
         rt_input_desc *in = &p->inputs[p->n_inputs];
-        const char *src = get_str(it, "pass"), *att = get_str(it, "attachment"), *smp = get_str(it, "sampler");
+        const char *src = get_str(it, "pass"), *att = get_str(it, "attachment"),
+                   *smp = get_str(it, "sampler");
         int sp = -1;
         for (int i = 0; src && i < index; i++)
             if (!strcmp(m->passes[i].name, src))
@@ -356,7 +365,8 @@ static int load_pass(const loader *L, rt_manifest *m, const cJSON *po, int index
         p->n_inputs++;
     }
     const cJSON *sh = cJSON_GetObjectItemCaseSensitive(po, "shaders");
-    if (load_stage(L, sh, "vert", name, &p->vert) != RS_OK || load_stage(L, sh, "frag", name, &p->frag) != RS_OK)
+    if (load_stage(L, sh, "vert", name, &p->vert) != RS_OK ||
+        load_stage(L, sh, "frag", name, &p->frag) != RS_OK)
         return RS_ERR;
     return RS_OK;
 }
@@ -391,7 +401,8 @@ static int load_root(const loader *L, rt_manifest *m, const cJSON *root)
     if (load_sets(L, root, &m->sets) != RS_OK)
         return RS_ERR;
     const cJSON *passes = cJSON_GetObjectItemCaseSensitive(root, "passes");
-    if (!cJSON_IsArray(passes) || cJSON_GetArraySize(passes) < 1 || cJSON_GetArraySize(passes) > RT_MAX_PASSES) {
+    if (!cJSON_IsArray(passes) || cJSON_GetArraySize(passes) < 1 ||
+        cJSON_GetArraySize(passes) > RT_MAX_PASSES) {
         rs_error("%s: passes: want an array of 1..%d passes", L->mpath, RT_MAX_PASSES);
         return RS_ERR;
     }
@@ -452,6 +463,7 @@ static void free_stage(rt_stage_code *c)
     free(c->glsl);
     free(c->spv_vk);
     free(c->spv_gl);
+    free(c->glsl410);
     memset(c, 0, sizeof *c);
 }
 

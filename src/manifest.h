@@ -53,6 +53,7 @@ typedef struct rt_stage_code {
     size_t spv_vk_words;
     uint32_t *spv_gl;    /* SPIR-V for OpenGL (GL_ARB_gl_spirv) */
     size_t spv_gl_words;
+    char *glsl410;       /* GLSL 4.10 core without binding qualifiers (gen --glsl 410), else NULL */
 } rt_stage_code;
 
 typedef struct rt_pass_desc {

@@ -112,8 +112,8 @@ void rs_ref_frame_fill(const rs_scene *s, const rs_variant *v, int w, int h, rs_
     f->screen[2] = v->rsm_size;
 }
 
-float rs_ref_ssao_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
-                        const rs_bake *b, int x, int y)
+float rs_ref_ssao_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
+                        int x, int y)
 {
     const int w = in->w, h = in->h;
     const long i = (long)y * w + x;
@@ -191,8 +191,8 @@ static float shadow_filter(const rs_ref_inputs *in, const rs_pointset *ps, const
     return lit / (float)ps->n;
 }
 
-float rs_ref_shadow(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
-                    const rs_bake *b, const float lp[4], const float n[3])
+float rs_ref_shadow(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
+                    const float lp[4], const float n[3])
 {
     const float L[3] = {-f->light_dir[0], -f->light_dir[1], -f->light_dir[2]};
     const float texel = f->rsm_params[2];
@@ -231,9 +231,8 @@ float rs_ref_shadow(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_var
     }
 }
 
-void rs_ref_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
-                     const rs_bake *b, const float x[3], const float n[3], const float uv[2],
-                     float out[3])
+void rs_ref_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
+                     const float x[3], const float n[3], const float uv[2], float out[3])
 {
     out[0] = out[1] = out[2] = 0.0f;
     if (!v->rsm_enabled)
@@ -429,7 +428,8 @@ static int parse_args(int argc, char **argv, ref_args *a)
     for (int i = 1; i < argc; i++) {
         const char *s = argv[i];
         int has_v = i + 1 < argc;
-        if (!strcmp(s, "-o") || !strcmp(s, "--tolerances") || !strcmp(s, "--samples") || !strcmp(s, "--seed")) {
+        if (!strcmp(s, "-o") || !strcmp(s, "--tolerances") || !strcmp(s, "--samples") ||
+            !strcmp(s, "--seed")) {
             if (!has_v) {
                 rs_error("ref: %s: missing value (usage: rsmc ref RUN [-o DIR] [--full | --samples N] "
                          "[--seed S] [--tolerances FILE.ini])",
@@ -443,7 +443,8 @@ static int parse_args(int argc, char **argv, ref_args *a)
             else if (!strcmp(s, "--tolerances"))
                 a->tol = v;
             else if (rs_parse_long(v, &n) || n < (strcmp(s, "--seed") ? 1 : 0) || n > 100000000L) {
-                rs_error("ref: %s %s: want an integer in %s..100000000", s, v, strcmp(s, "--seed") ? "1" : "0");
+                rs_error("ref: %s %s: want an integer in %s..100000000", s, v,
+                         strcmp(s, "--seed") ? "1" : "0");
                 return RS_ERR;
             } else if (!strcmp(s, "--samples"))
                 a->samples = (int)n;
@@ -452,8 +453,8 @@ static int parse_args(int argc, char **argv, ref_args *a)
         } else if (!strcmp(s, "--full")) {
             a->full = 1;
         } else if (s[0] == '-' && s[1]) {
-            rs_error("ref: unknown option %s (usage: rsmc ref RUN [-o DIR] [--full | --samples N] [--seed S])",
-                     s);
+            rs_error(
+                "ref: unknown option %s (usage: rsmc ref RUN [-o DIR] [--full | --samples N] [--seed S])", s);
             return RS_ERR;
         } else if (!a->run) {
             a->run = s;
@@ -493,7 +494,7 @@ static void state_free(ref_state *s)
     for (int i = 0; i < 5; i++)
         if (s->passes[i].layers)
             rs_layers_free(s->passes[i].layers, s->passes[i].n);
-    float *bufs[] = {s->g_pos, s->g_nrm, s->g_alb, s->g_lp, s->g_em, s->g_depth, s->r_pos,
+    float *bufs[] = {s->g_pos, s->g_nrm,  s->g_alb,   s->g_lp, s->g_em, s->g_depth, s->r_pos,
                      s->r_nrm, s->r_flux, s->r_depth, s->ssao, s->blur, s->color};
     for (size_t i = 0; i < RS_COUNT(bufs); i++)
         free(bufs[i]);
@@ -643,10 +644,21 @@ int ref_main(int argc, char **argv)
         rs_warn("%s: gbuffer lightpos differs by %.3g from the light matrix of %s: the scene or the "
                 "scene loader changed since the run, the recomputed uniforms may not match",
                 a.run, lp_err, s.scene);
-    rs_ref_inputs in = {.w = w, .h = h, .g_position = s.g_pos, .g_normal = s.g_nrm, .g_albedo = s.g_alb,
-                        .g_lightpos = s.g_lp, .g_emissive = s.g_em, .g_depth = s.g_depth,
-                        .rsm_size = s.rsm, .r_position = s.r_pos, .r_normal = s.r_nrm, .r_flux = s.r_flux,
-                        .r_depth = s.r_depth, .ssao = s.ssao, .ao = s.blur};
+    rs_ref_inputs in = {.w = w,
+                        .h = h,
+                        .g_position = s.g_pos,
+                        .g_normal = s.g_nrm,
+                        .g_albedo = s.g_alb,
+                        .g_lightpos = s.g_lp,
+                        .g_emissive = s.g_em,
+                        .g_depth = s.g_depth,
+                        .rsm_size = s.rsm,
+                        .r_position = s.r_pos,
+                        .r_normal = s.r_nrm,
+                        .r_flux = s.r_flux,
+                        .r_depth = s.r_depth,
+                        .ssao = s.ssao,
+                        .ao = s.blur};
     const rs_variant *v = &s.m.params;
     const rs_bake *bk = &s.m.sets;
 
@@ -682,8 +694,13 @@ int ref_main(int argc, char **argv)
     }
 
     rs_diff_row rows[P_COUNT];
-    rs_diff_result r = {.title = "rsmc ref", .label_a = "GPU", .label_b = "CPU", .run_a = a.run,
-                        .run_b = "CPU reference", .n_rows = P_COUNT, .rows = rows};
+    rs_diff_result r = {.title = "rsmc ref",
+                        .label_a = "GPU",
+                        .label_b = "CPU",
+                        .run_a = a.run,
+                        .run_b = "CPU reference",
+                        .n_rows = P_COUNT,
+                        .rows = rows};
     snprintf(r.info_a, sizeof(r.info_a), "%dx%d, rsm %d, %s", w, h, s.rsm, s.shaders);
     snprintf(r.info_b, sizeof(r.info_b), full ? "all %ld pixels" : "%ld sampled pixels, seed %llu", n,
              (unsigned long long)a.seed);

@@ -15,7 +15,7 @@
 #include "variant.h"
 
 typedef struct rs_ref_inputs {
-    int w, h;              /* screen size */
+    int w, h; /* screen size */
     /* G-buffer (screen-sized) */
     const float *g_position; /* rgba: world xyz, a = 1 where drawn */
     const float *g_normal;   /* rgba: world normal */
@@ -27,8 +27,8 @@ typedef struct rs_ref_inputs {
     int rsm_size;
     const float *r_position, *r_normal, *r_flux, *r_depth;
     /* ao inputs */
-    const float *ssao;     /* the ssao pass output (input of blur) */
-    const float *ao;       /* the blur pass output (input of lighting) */
+    const float *ssao; /* the ssao pass output (input of blur) */
+    const float *ao;   /* the blur pass output (input of lighting) */
 } rs_ref_inputs;
 
 /* The Frame uniforms exactly as the runtime computes them for scene S at
@@ -41,8 +41,8 @@ void rs_ref_frame_fill(const rs_scene *s, const rs_variant *v, int w, int h, rs_
 
 /* SSAO ao of pixel (x, y) (SPEC §3 ssao): 1 for background pixels and when
  * ssao.enabled is false. */
-float rs_ref_ssao_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
-                        const rs_bake *b, int x, int y);
+float rs_ref_ssao_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
+                        int x, int y);
 
 /* Box blur tap offsets for size B: lo = -floor(B/2), hi = ceil(B/2) - 1. */
 void rs_ref_blur_offsets(int size, int *lo, int *hi);
@@ -52,13 +52,12 @@ float rs_ref_blur_pixel(const float *ao, const float *depth, int w, int h, int s
 
 /* PCSS shadow factor S (1 = lit) for a receiver with light-space position LP
  * (u, v, z, inside) and unit normal N, per pcss.mode. */
-float rs_ref_shadow(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
-                    const rs_bake *b, const float lp[4], const float n[3]);
+float rs_ref_shadow(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
+                    const float lp[4], const float n[3]);
 /* RSM one-bounce irradiance E_ind (before rsm.intensity and albedo) at world
  * position X with unit normal N, light uv UV. Zero when rsm.enabled is false. */
-void rs_ref_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
-                     const rs_bake *b, const float x[3], const float n[3], const float uv[2],
-                     float out[3]);
+void rs_ref_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
+                     const float x[3], const float n[3], const float uv[2], float out[3]);
 /* Final colour of pixel (x, y) (SPEC §3 lighting, DESIGN ambient term), a = 1. */
 void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
                            const rs_bake *b, int x, int y, float out[4]);

@@ -21,11 +21,20 @@ static void esc(rs_buf *b, const char *s)
 {
     for (; *s; s++) {
         switch (*s) {
-        case '<': rs_buf_puts(b, "&lt;"); break;
-        case '>': rs_buf_puts(b, "&gt;"); break;
-        case '&': rs_buf_puts(b, "&amp;"); break;
-        case '"': rs_buf_puts(b, "&quot;"); break;
-        default: rs_buf_append(b, s, 1);
+        case '<':
+            rs_buf_puts(b, "&lt;");
+            break;
+        case '>':
+            rs_buf_puts(b, "&gt;");
+            break;
+        case '&':
+            rs_buf_puts(b, "&amp;");
+            break;
+        case '"':
+            rs_buf_puts(b, "&quot;");
+            break;
+        default:
+            rs_buf_append(b, s, 1);
         }
     }
 }

@@ -81,7 +81,8 @@ int rs_scene_load(const char *path, rs_scene *out);
 void rs_scene_free(rs_scene *s);
 
 /* Light matrices (SPEC §2): eye at c - d * D/2, looking along d, width W,
- * depth range [0, D] -> [0,1]. Writes light view_proj. */
+ * depth range [0, D] -> [0,1]. Writes light view_proj. The light's up
+ * vector is +y, or -z when |d.y| > 0.99 (light straight up or down). */
 void rs_scene_light_matrix(const rs_scene *s, float out[16]);
 
 /* ---- Internal to src/scene*.c (not a contract for other modules). ---- */

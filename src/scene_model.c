@@ -61,72 +61,119 @@ typedef struct ply_elem {
     int count_size[PLY_MAX_PROPS]; /* list count size, 0 for scalars */
 } ply_elem;
 
+/* The header is checked strictly for both ASCII and binary files: assimp
+ * crashed (tests/fuzz/crashes/fuzz_model-crash-*) on headers it half
+ * understood (a NUL byte inside, no end_header line, "property$x list ...",
+ * "format binary_little_endianXY"), so only the lines of the PLY format
+ * pass: ply, format, comment, obj_info, element, property, end_header. */
 static const char *ply_check(const char *path)
 {
     size_t len = 0;
     unsigned char *d = (unsigned char *)rs_read_file_quiet(path, &len);
     if (!d)
         return NULL; /* assimp reports the unreadable file */
-    const char *why = NULL;
-    char *end = strstr((char *)d, "end_header");
-    if (strncmp((char *)d, "ply", 3) != 0 || !end) {
+    if (len < 3 || strncmp((char *)d, "ply", 3) != 0) {
         free(d);
         return NULL; /* not our business: assimp says what is wrong */
     }
-    int binary = strstr((char *)d, "format binary_") != NULL && strstr((char *)d, "format binary_") < end;
-    int big = binary && strstr((char *)d, "format binary_big_endian") != NULL;
-    if (!binary) {
-        free(d);
-        return NULL;
+    /* the end_header line: at a line start, followed by \n or \r\n */
+    size_t hdr_end = 0, body = 0;
+    for (size_t i = 0; i + 10 <= len && !body; i++) {
+        if ((i == 0 || d[i - 1] == '\n') && memcmp(d + i, "end_header", 10) == 0) {
+            size_t k = i + 10;
+            if (k < len && d[k] == '\r')
+                k++;
+            if (k < len && d[k] == '\n') {
+                hdr_end = i;
+                body = k + 1;
+            } else if (k == len) {
+                hdr_end = i;
+                body = len;
+            }
+        }
     }
+    if (!body) {
+        free(d);
+        return "PLY: no end_header line";
+    }
+    for (size_t i = 0; i < hdr_end; i++) {
+        if ((d[i] < 0x20 && d[i] != '\n' && d[i] != '\r' && d[i] != '\t') || d[i] >= 0x7f) {
+            free(d);
+            return "PLY: control or non-ASCII byte in the header";
+        }
+    }
+    const char *why = NULL;
+    int format = -1; /* 0 ascii, 1 binary little endian, 2 big endian */
     ply_elem el[PLY_MAX_ELEMS];
-    int n_el = 0;
-    *end = '\0';
+    int n_el = 0, first = 1;
+    d[hdr_end] = '\0';
     char *save = NULL;
     for (char *line = strtok_r((char *)d, "\r\n", &save); line && !why;
          line = strtok_r(NULL, "\r\n", &save)) {
-        char a[64] = "", b[64] = "", c[64] = "", e[64] = "";
-        int n = sscanf(line, "%63s %63s %63s %63s", a, b, c, e);
-        if (n >= 3 && strcmp(a, "element") == 0) {
+        char a[64] = "", b[64] = "", c[64] = "", e[64] = "", f[64] = "", g[64] = "";
+        int n = sscanf(line, "%63s %63s %63s %63s %63s %63s", a, b, c, e, f, g);
+        if (first) {
+            first = 0;
+            if (n != 1 || strcmp(a, "ply") != 0)
+                why = "PLY: first line is not 'ply'";
+        } else if (n <= 0 || !strcmp(a, "comment") || !strcmp(a, "obj_info")) {
+            continue;
+        } else if (!strcmp(a, "format")) {
+            if (format >= 0 || n_el > 0 || n != 3 || strcmp(c, "1.0") != 0)
+                why = "PLY: bad format line";
+            else if (!strcmp(b, "ascii"))
+                format = 0;
+            else if (!strcmp(b, "binary_little_endian"))
+                format = 1;
+            else if (!strcmp(b, "binary_big_endian"))
+                format = 2;
+            else
+                why = "PLY: bad format line";
+        } else if (!strcmp(a, "element")) {
+            if (n != 3 || format < 0) {
+                why = "PLY: bad element line";
+                break;
+            }
             if (n_el == PLY_MAX_ELEMS) {
-                why = "binary PLY: too many elements";
+                why = "PLY: too many elements";
                 break;
             }
             char *ep = NULL;
             unsigned long long cnt = strtoull(c, &ep, 10);
-            if (*ep != '\0') {
-                why = "binary PLY: bad element count";
+            if (c[0] < '0' || c[0] > '9' || *ep != '\0') {
+                why = "PLY: bad element count";
                 break;
             }
             el[n_el].count = cnt;
             el[n_el].n_props = 0;
             n_el++;
-        } else if (n >= 3 && strcmp(a, "property") == 0) {
+        } else if (!strcmp(a, "property")) {
             if (n_el == 0 || el[n_el - 1].n_props == PLY_MAX_PROPS) {
-                why = "binary PLY: bad property";
+                why = "PLY: bad property";
                 break;
             }
             ply_elem *pe = &el[n_el - 1];
             if (strcmp(b, "list") == 0) {
                 pe->count_size[pe->n_props] = ply_type_size(c);
-                pe->size[pe->n_props] = n >= 4 ? ply_type_size(e) : 0;
-                if (!pe->count_size[pe->n_props] || !pe->size[pe->n_props])
-                    why = "binary PLY: bad list property type";
+                pe->size[pe->n_props] = ply_type_size(e);
+                if (n != 5 || !pe->count_size[pe->n_props] || !pe->size[pe->n_props])
+                    why = "PLY: bad list property";
             } else {
                 pe->count_size[pe->n_props] = 0;
                 pe->size[pe->n_props] = ply_type_size(b);
-                if (!pe->size[pe->n_props])
-                    why = "binary PLY: bad property type";
+                if (n != 3 || !pe->size[pe->n_props])
+                    why = "PLY: bad property";
             }
             pe->n_props++;
+        } else {
+            why = "PLY: unknown header line";
         }
     }
-    if (!why) {
-        size_t pos = (size_t)(end - (char *)d) + strlen("end_header");
-        if (pos < len && d[pos] == '\r')
-            pos++;
-        if (pos < len && d[pos] == '\n')
-            pos++;
+    if (!why && format < 0)
+        why = "PLY: no format line";
+    int big = format == 2;
+    if (!why && format > 0) {
+        size_t pos = body;
         for (int i = 0; i < n_el && !why; i++) {
             for (uint64_t k = 0; k < el[i].count && !why; k++) {
                 for (int j = 0; j < el[i].n_props; j++) {
@@ -395,8 +442,27 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
      * their hard edges (assimp's default, 175, rounds a cube into a ball). */
     struct aiPropertyStore *props = aiCreatePropertyStore();
     aiSetImportPropertyFloat(props, AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
-    const struct aiScene *ai = aiImportFileExWithProperties(o->path, flags, NULL, props);
+    /* Two steps: read and validate, check the faces, then post-process.
+     * assimp's triangulation asserts (abort()) on a face without indices,
+     * which its PLY reader accepts ("0" as a face's list count, found by
+     * tests/fuzz/fuzz_model), so such files are refused before it runs. */
+    const struct aiScene *ai = aiImportFileExWithProperties(o->path, aiProcess_ValidateDataStructure, NULL, props);
     aiReleasePropertyStore(props);
+    if (!ai) {
+        rs_error("%s: cannot load: %s", o->path, aiGetErrorString());
+        return RS_ERR;
+    }
+    for (unsigned i = 0; i < ai->mNumMeshes; i++) {
+        const struct aiMesh *m = ai->mMeshes[i];
+        for (unsigned f = 0; m && f < m->mNumFaces; f++) {
+            if (m->mFaces[f].mNumIndices == 0 || !m->mFaces[f].mIndices) {
+                rs_error("%s: cannot load: mesh %u face %u has no vertex indices", o->path, i, f);
+                aiReleaseImport(ai);
+                return RS_ERR;
+            }
+        }
+    }
+    ai = aiApplyPostProcessing(ai, flags); /* frees the scene when it fails */
     if (!ai) {
         rs_error("%s: cannot load: %s", o->path, aiGetErrorString());
         return RS_ERR;

@@ -13,7 +13,11 @@ layout(location = 2) in vec2 v_uv;
 void main()
 {
     out_position = vec4(v_world, 1.0);
-    out_normal = vec4(normalize(v_normal), 0.0);
+    // Two-sided surfaces: the normal faces the camera (culling is off), so
+    // coplanar faces of opposite winding give the same normal on every backend.
+    vec3 n = normalize(v_normal);
+    n = dot(n, frame.eye.xyz - v_world) < 0.0 ? -n : n;
+    out_normal = vec4(n, 0.0);
     out_albedo = vec4(material_albedo(v_uv), material.ks.a);
     vec4 lc = frame.light_view_proj * vec4(v_world, 1.0);
     vec3 ndc = lc.xyz / lc.w;

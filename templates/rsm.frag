@@ -12,6 +12,10 @@ layout(location = 2) in vec2 v_uv;
 void main()
 {
     out_position = vec4(v_world, 1.0);
-    out_normal = vec4(normalize(v_normal), 0.0);
+    // Culling is off and models are single-sided: a face the light reaches
+    // from behind reflects from its lit side, so the normal faces the light.
+    vec3 n = normalize(v_normal);
+    n = dot(n, -frame.light_dir.xyz) < 0.0 ? -n : n;
+    out_normal = vec4(n, 0.0);
     out_flux = vec4(frame.light_color.rgb * material_albedo(v_uv), 1.0);
 }

@@ -92,14 +92,20 @@ static void check_manifest(const char *dir, const rs_variant *v, const gen_optio
         assert_true(m.passes[i].vert.spv_vk_words > 5 && m.passes[i].frag.spv_gl_words > 5);
         assert_int_equal(m.passes[i].vert.spv_vk[0], 0x07230203);
         assert_int_equal(m.passes[i].frag.spv_gl[0], 0x07230203);
-        assert_int_equal(gen_validate_spv(GEN_TARGET_VK_SPV, m.passes[i].frag.spv_vk, m.passes[i].frag.spv_vk_words,
-                                          NULL),
-                         RS_OK);
-        assert_int_equal(gen_validate_spv(GEN_TARGET_GL_SPV, m.passes[i].frag.spv_gl, m.passes[i].frag.spv_gl_words,
-                                          NULL),
-                         RS_OK);
+        assert_int_equal(
+            gen_validate_spv(GEN_TARGET_VK_SPV, m.passes[i].frag.spv_vk, m.passes[i].frag.spv_vk_words, NULL),
+            RS_OK);
+        assert_int_equal(
+            gen_validate_spv(GEN_TARGET_GL_SPV, m.passes[i].frag.spv_gl, m.passes[i].frag.spv_gl_words, NULL),
+            RS_OK);
         assert_int_equal(m.passes[i].uses_params, o->dynamic && i >= 2);
         assert_non_null(strstr(m.passes[i].frag.glsl, key));
+        if (o->glsl410) {
+            assert_non_null(m.passes[i].frag.glsl410);
+            assert_non_null(strstr(m.passes[i].frag.glsl410, "#version 410 core"));
+        } else {
+            assert_null(m.passes[i].frag.glsl410);
+        }
     }
     /* fullscreen vertex shader: gl_VertexID for GL */
     assert_non_null(strstr(m.passes[2].vert.glsl, "gl_VertexID"));
@@ -171,10 +177,18 @@ typedef struct matrix_case {
 
 static const matrix_case cases[] = {
     {"seed", {NULL}, 0, 0, 0},
-    {"min", {"rsm.samples=1", "pcss.samples=1", "pcss.blocker_samples=1", "ssao.kernel=1", "ssao.noise=1",
-             "blur.size=1"}, 0, 0, 0},
-    {"max", {"rsm.samples=1024", "pcss.samples=1024", "pcss.blocker_samples=1024", "ssao.kernel=256",
-             "ssao.noise=16", "blur.size=15"}, 0, 0, 0},
+    {"min",
+     {"rsm.samples=1", "pcss.samples=1", "pcss.blocker_samples=1", "ssao.kernel=1", "ssao.noise=1",
+      "blur.size=1"},
+     0,
+     0,
+     0},
+    {"max",
+     {"rsm.samples=1024", "pcss.samples=1024", "pcss.blocker_samples=1024", "ssao.kernel=256",
+      "ssao.noise=16", "blur.size=15"},
+     0,
+     0,
+     0},
     {"rsm_off", {"rsm.enabled=false"}, 0, 0, 0},
     {"ssao_off", {"ssao.enabled=false"}, 0, 0, 0},
     {"pcf", {"pcss.mode=pcf"}, 0, 0, 0},
@@ -196,8 +210,11 @@ static void test_matrix(void **state)
         for (int i = 0; cases[c].sets[i]; i++)
             assert_int_equal(rs_variant_set_kv(&v, cases[c].sets[i], "--set"), RS_OK);
         assert_int_equal(rs_variant_validate(&v), RS_OK);
-        gen_options o = {.template_dir = tdir, .display = "templates", .dynamic = cases[c].dynamic,
-                         .glsl410 = cases[c].glsl410, .optimize = cases[c].optimize};
+        gen_options o = {.template_dir = tdir,
+                         .display = "templates",
+                         .dynamic = cases[c].dynamic,
+                         .glsl410 = cases[c].glsl410,
+                         .optimize = cases[c].optimize};
         char key[17];
         double t0 = rs_now();
         char *dir = gen_into(cases[c].name, &v, &o, key);
@@ -226,7 +243,8 @@ static void test_keys_and_determinism(void **state)
     char *d1 = gen_into("det1", &v, &o, k1);
     char *d2 = gen_into("det2", &v, &o, k2);
     assert_string_equal(k1, k2);
-    const char *files[] = {"manifest.json", "glsl/lighting.frag", "spv/vk/ssao.frag.spv", "spv/gl/rsm.vert.spv"};
+    const char *files[] = {"manifest.json", "glsl/lighting.frag", "spv/vk/ssao.frag.spv",
+                           "spv/gl/rsm.vert.spv"};
     for (size_t i = 0; i < RS_COUNT(files); i++) {
         char *p1 = rs_path_join(d1, files[i]), *p2 = rs_path_join(d2, files[i]);
         size_t n1, n2;

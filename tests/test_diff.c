@@ -309,8 +309,8 @@ static void diff_command(void **state)
     make_run("noem", 8, 6, 1, 0);
     make_run("small", 4, 6, 0, 0);
     assert_int_equal(run_diff("a", "a2", NULL, NULL), 0);
-    assert_int_equal(run_diff("a", "tiny", NULL, NULL), 0);        /* within 0.02 */
-    assert_int_equal(run_diff("a", "tiny", "--same", NULL), 1);    /* not bit-identical */
+    assert_int_equal(run_diff("a", "tiny", NULL, NULL), 0);     /* within 0.02 */
+    assert_int_equal(run_diff("a", "tiny", "--same", NULL), 1); /* not bit-identical */
     assert_int_equal(run_diff("a", "a2", "--same", NULL), 0);
     assert_int_equal(run_diff("a", "noem", NULL, NULL), 1);        /* missing attachment */
     assert_int_equal(run_diff("a", "small", NULL, NULL), 1);       /* size mismatch */

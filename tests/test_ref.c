@@ -97,11 +97,21 @@ static synth *synth_create(void)
         s->depth[i] = 1.0f;
     for (int i = 0; i < RSM * RSM; i++)
         s->r_depth[i] = 1.0f;
-    s->in = (rs_ref_inputs){.w = W, .h = H, .g_position = s->pos, .g_normal = s->nrm,
-                            .g_albedo = s->alb, .g_lightpos = s->lp, .g_emissive = s->em,
-                            .g_depth = s->depth, .rsm_size = RSM, .r_position = s->r_pos,
-                            .r_normal = s->r_nrm, .r_flux = s->r_flux, .r_depth = s->r_depth,
-                            .ssao = s->ao, .ao = s->ao};
+    s->in = (rs_ref_inputs){.w = W,
+                            .h = H,
+                            .g_position = s->pos,
+                            .g_normal = s->nrm,
+                            .g_albedo = s->alb,
+                            .g_lightpos = s->lp,
+                            .g_emissive = s->em,
+                            .g_depth = s->depth,
+                            .rsm_size = RSM,
+                            .r_position = s->r_pos,
+                            .r_normal = s->r_nrm,
+                            .r_flux = s->r_flux,
+                            .r_depth = s->r_depth,
+                            .ssao = s->ao,
+                            .ao = s->ao};
     return s;
 }
 

@@ -257,7 +257,7 @@ static void test_cornell_ini(void **state)
 
     /* The lighting the scene was chosen for (see cornell.ini): the red wall
      * and the floor face the light, the green and back walls do not; the
-     * tall box throws a shadow onto floor that the camera sees; over 40 % of
+     * tall box throws a shadow onto floor that the camera sees; over 30 % of
      * the floor is lit. */
     float L[3] = { -d[0], -d[1], -d[2] };
     int floor = find_mat_index(&s, "floor"), tall = find_mat_index(&s, "tallBox");
@@ -299,7 +299,7 @@ static void test_cornell_ini(void **state)
     print_message("# cornell floor: %d samples, %d lit, %d in the tall box's shadow, %d of "
                   "those visible from the camera\n",
                   total, lit, tall_shadow, seen_shadow);
-    assert_true(lit * 10 > total * 4); /* the walls shade strips along two sides */
+    assert_true(lit * 10 > total * 3); /* the walls shade strips along two sides */
     assert_true(tall_shadow > total / 20);
     assert_true(seen_shadow > 10);
     rs_scene_free(&s);

@@ -54,11 +54,17 @@ static void test_substitution_and_line_map(void **state)
 {
     (void)state;
     gen_source src[2] = {
-        {"t.frag", "#version 450 core\n#include \"common.glsl\"\nconst int N = @COUNT@;\n@ARRAY@\nvoid main() {}\n"},
+        {"t.frag",
+         "#version 450 core\n#include \"common.glsl\"\nconst int N = @COUNT@;\n@ARRAY@\nvoid main() {}\n"},
         common,
     };
-    gen_subst subst[3] = {{"COUNT", "7"}, {"ARRAY", "const float A[2] = float[](\n    1.0,\n    2.0);"}, {"ONE", "1.0"}};
-    gen_spec_desc d = {.template_name = "t.frag", .sources = src, .n_sources = 2, .subst = subst, .n_subst = 3,
+    gen_subst subst[3] = {
+        {"COUNT", "7"}, {"ARRAY", "const float A[2] = float[](\n    1.0,\n    2.0);"}, {"ONE", "1.0"}};
+    gen_spec_desc d = {.template_name = "t.frag",
+                       .sources = src,
+                       .n_sources = 2,
+                       .subst = subst,
+                       .n_subst = 3,
                        .variant_key = "0123456789abcdef"};
     gen_spec_out o;
     assert_int_equal(gen_specialize(&d, &o), RS_OK);
@@ -92,7 +98,8 @@ static void test_unknown_placeholder(void **state)
     (void)state;
     gen_source src[2] = {{"x.frag", "#version 450 core\n\nfloat a = @KNOWN@;\nfloat b = @FOO@;\n"}, common};
     gen_subst subst[1] = {{"KNOWN", "1.0"}};
-    gen_spec_desc d = {.template_name = "x.frag", .sources = src, .n_sources = 2, .subst = subst, .n_subst = 1};
+    gen_spec_desc d = {
+        .template_name = "x.frag", .sources = src, .n_sources = 2, .subst = subst, .n_subst = 1};
     gen_spec_out o;
     capture_begin();
     int rc = gen_specialize(&d, &o);
@@ -118,7 +125,11 @@ static void test_unused_placeholder(void **state)
     (void)state;
     gen_source src[1] = {{"u.frag", "#version 450 core\nfloat a = @A@;\n"}};
     gen_subst subst[2] = {{"A", "1.0"}, {"B", "2.0"}};
-    gen_spec_desc d = {.template_name = "u.frag", .display = "tpl", .sources = src, .n_sources = 1, .subst = subst,
+    gen_spec_desc d = {.template_name = "u.frag",
+                       .display = "tpl",
+                       .sources = src,
+                       .n_sources = 1,
+                       .subst = subst,
                        .n_subst = 2};
     gen_spec_out o;
     capture_begin();
@@ -144,13 +155,13 @@ static void test_missing_include(void **state)
 static void test_strip_bindings_410(void **state)
 {
     (void)state;
-    gen_source src[1] = {{"s.frag",
-                          "#version 450 core\n"
-                          "layout(std140, binding = 0) uniform Frame { vec4 a; } frame;\n"
-                          "layout(binding = 4) uniform sampler2D tex;\n"
-                          "layout(set = 0, binding=5) uniform sampler2D tex2;\n"
-                          "layout(location = 0) out vec4 color;\n"
-                          "void main() { color = frame.a + texture(tex, vec2(0)) + texture(tex2, vec2(0)); }\n"}};
+    gen_source src[1] = {
+        {"s.frag", "#version 450 core\n"
+                   "layout(std140, binding = 0) uniform Frame { vec4 a; } frame;\n"
+                   "layout(binding = 4) uniform sampler2D tex;\n"
+                   "layout(set = 0, binding=5) uniform sampler2D tex2;\n"
+                   "layout(location = 0) out vec4 color;\n"
+                   "void main() { color = frame.a + texture(tex, vec2(0)) + texture(tex2, vec2(0)); }\n"}};
     gen_spec_desc d = {.template_name = "s.frag", .sources = src, .n_sources = 1, .glsl_version = 410};
     gen_spec_out o;
     assert_int_equal(gen_specialize(&d, &o), RS_OK);
@@ -163,8 +174,12 @@ static void test_strip_bindings_410(void **state)
     assert_non_null(strstr(o.text, "layout(location = 0) out vec4 color;"));
     assert_int_equal(o.n_lines, 7);
     /* and glslang accepts it as GLSL 4.10 */
-    gen_compile_desc cd = {.source = o.text, .map = &o, .stage = GEN_STAGE_FRAG, .target = GEN_TARGET_GL_GLSL,
-                           .glsl_version = 410, .variant_key = "k"};
+    gen_compile_desc cd = {.source = o.text,
+                           .map = &o,
+                           .stage = GEN_STAGE_FRAG,
+                           .target = GEN_TARGET_GL_GLSL,
+                           .glsl_version = 410,
+                           .variant_key = "k"};
     assert_int_equal(gen_compile(&cd, NULL, NULL), RS_OK);
     gen_spec_out_free(&o);
 }
@@ -245,12 +260,9 @@ static void test_vertex_id_per_target(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_substitution_and_line_map),
-        cmocka_unit_test(test_unknown_placeholder),
-        cmocka_unit_test(test_unused_placeholder),
-        cmocka_unit_test(test_missing_include),
-        cmocka_unit_test(test_strip_bindings_410),
-        cmocka_unit_test(test_float_literals_round_trip),
+        cmocka_unit_test(test_substitution_and_line_map), cmocka_unit_test(test_unknown_placeholder),
+        cmocka_unit_test(test_unused_placeholder),        cmocka_unit_test(test_missing_include),
+        cmocka_unit_test(test_strip_bindings_410),        cmocka_unit_test(test_float_literals_round_trip),
         cmocka_unit_test(test_vertex_id_per_target),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

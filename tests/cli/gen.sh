@@ -54,7 +54,7 @@ mk_templates compile_error
 line=$(grep -n BROKEN "$T/tpl/ssao.frag" | cut -d: -f1)
 check_err "compile error names template:line" "tpl/ssao.frag:$line: .*undeclared_broken.*\(variant [0-9a-f]{16}\)" \
     env RSMC_TEMPLATES="$T/tpl" "$RSMC" gen --no-cache -o "$T/bad7"
-check "compile error leaves no DIR" test ! -e "$T/bad7"
+check "compile error leaves no DIR (nor its staging folder)" bash -c "! ls -d '$T'/bad7* 2>/dev/null"
 mk_templates unknown_placeholder
 line=$(grep -n NOT_A_PLACEHOLDER "$T/tpl/blur.frag" | cut -d: -f1)
 check_err "unknown placeholder names template:line" "tpl/blur.frag:$line: unknown placeholder @NOT_A_PLACEHOLDER@" \
@@ -82,7 +82,7 @@ check "cache output equals uncached output" diff -r "$O" "$T/c2"
 check "default cache under XDG_CACHE_HOME" test -d "$XDG_CACHE_HOME/rsmc"
 
 # dynamic mode
-check_exit "dynamic mode exits 0" 0 "$RSMC" gen --mode dynamic --no-cache -o "$T/dyn"
+check_exit "dynamic mode exits 0" 0 "$RSMC" gen --preset seed --mode dynamic --no-cache -o "$T/dyn"
 check "dynamic writes params.bin (34896 bytes)" test "$(stat -c %s "$T/dyn/params.bin" 2>/dev/null)" = 34896
 check "dynamic shaders read the Params buffer" grep -q 'readonly buffer Params' "$T/dyn/glsl/lighting.frag"
 check "dynamic shaders bake no arrays" bash -c "! grep -q 'const vec2 RSM_POINTS' '$T/dyn/glsl/lighting.frag'"
@@ -101,3 +101,15 @@ check "sweep order: first key outermost" grep -q 'const int PCSS_MODE = 2;' "$T/
 check "sweep v002 has 64 points" grep -q 'RSM_POINTS\[64\]' "$T/sw1/v002/glsl/lighting.frag"
 "$RSMC" gen --no-cache --sweep rsm.samples=16,64 --sweep pcss.mode=pcss,hard -o "$T/sw2" 2>/dev/null
 check "sweep output is deterministic" diff -r "$T/sw1" "$T/sw2"
+
+# dynamic mode renders the same images as baked (bit for bit, GL backend),
+# when the runtime and the Cornell box are available
+SCENE="$RSMC_SCENES/cornell-box-original/CornellBox-Original.obj"
+if [ -f "$SCENE" ] && "$RSMC" run --shaders "$O" --backend gl "$SCENE" -W 64 -H 64 -o "$T/rb" >/dev/null 2>&1; then
+    "$RSMC" run --shaders "$T/dyn" --backend gl "$SCENE" -W 64 -H 64 -o "$T/rd" >/dev/null 2>&1
+    same=1
+    for p in rsm gbuffer ssao blur lighting; do cmp -s "$T/rb/$p.exr" "$T/rd/$p.exr" || { same=0; echo "# $p.exr differs"; }; done
+    [ "$same" -eq 1 ] && ok "dynamic renders the same images as baked" || notok "dynamic renders the same images as baked"
+else
+    ok "dynamic renders the same images as baked # SKIP no runtime or scene"
+fi

@@ -7,6 +7,7 @@
 #   run_common_outputs BE      one run: the SPEC §5 folder is complete
 #   run_common_frames BE       --frames 3 prints per-pass mean/median
 #   run_common_bad_inputs BE   each bad input: exit 2, one line, no folder left
+#   run_common_sigint BE       SIGINT during a run leaves no folder
 
 run_common_setup() {
     SH=$T/sh
@@ -38,7 +39,7 @@ run_common_outputs() {
     if [ -z "$missing" ]; then ok "run $be writes the SPEC run folder"; else notok "run $be writes the SPEC run folder (missing:$missing)"; fi
     local keys
     keys=$(grep -oE '^	"[a-z_]+"' "$out/run.json" | tr -d '\t"' | tr '\n' ' ')
-    local want="backend api vendor renderer version driver_name driver_info variant_key generator_version mode shaders scene width height rsm_size frames triangles vertices materials textures passes wall_ms inputs_from "
+    local want="backend api vendor renderer version driver_name driver_info variant_key generator_version mode shaders scene width height rsm_size frames triangles vertices materials textures passes wall_ms inputs_from glsl_version "
     if [ "$keys" = "$want" ]; then ok "run $be: run.json keys in order"; else notok "run $be: run.json keys in order (got: $keys)"; fi
     if grep -q '"width":	64' "$out/run.json" && grep -q '"height":	48' "$out/run.json" && grep -q "\"backend\":	\"$be\"" "$out/run.json"; then
         ok "run $be: run.json size and backend"; else notok "run $be: run.json size and backend"; fi
@@ -80,4 +81,17 @@ run_common_bad_inputs() {
     check_err "run $be: unwritable output" '/proc/x' "$RSMC" run --shaders "$SH" --backend "$be" "$SCENE" -W 16 -H 16 -o /proc/x
     check_err "run $be: unknown backend" 'backend' "$RSMC" run --shaders "$SH" --backend nope "$SCENE" -o "$T/bad-nope"
     no_output "run: unknown backend" "$T/bad-nope"
+}
+
+# run_common_sigint BE : SIGINT in the middle of a run leaves no folder
+run_common_sigint() {
+    local be=$1 out=$T/sigint-$1
+    "$RSMC" run --shaders "$SH" --backend "$be" "$SCENE" -W 256 -H 256 --frames 200 -o "$out" >/dev/null 2>&1 &
+    local pid=$!
+    sleep 2
+    kill -INT "$pid" 2>/dev/null
+    wait "$pid"
+    local rc=$?
+    if [ "$rc" -ne 0 ]; then ok "run $be: SIGINT stops the run (status $rc)"; else notok "run $be: SIGINT stops the run (it finished first)"; fi
+    no_output "run $be: SIGINT" "$out"
 }

@@ -13,17 +13,23 @@
 
 static char fuzz_dir[256];
 
-static const char *fuzz_tmpdir(void)
+static inline void fuzz_cleanup(void)
+{
+    rs_remove_tree(fuzz_dir); /* FTW_PHYS: symlinks are removed, not followed */
+}
+
+static inline const char *fuzz_tmpdir(void)
 {
     if (!fuzz_dir[0]) {
         snprintf(fuzz_dir, sizeof fuzz_dir, "/tmp/rsmc-fuzz-%ld", (long)getpid());
         rs_mkdir_p(fuzz_dir);
+        atexit(fuzz_cleanup);
     }
     return fuzz_dir;
 }
 
 /* Writes DATA to NAME inside the temporary folder; returns the path (malloc'd). */
-static char *fuzz_write(const char *name, const uint8_t *data, size_t size)
+static inline char *fuzz_write(const char *name, const uint8_t *data, size_t size)
 {
     char *p = rs_path_join(fuzz_tmpdir(), name);
     FILE *f = fopen(p, "wb");

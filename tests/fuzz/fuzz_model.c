@@ -3,6 +3,17 @@
 #include "fuzz_common.h"
 #include "scene.h"
 
+/* assimp and libstdc++ have no frame pointers: with ASan's fast unwinder a
+ * leak inside assimp shows only malloc and operator new, and the narrow
+ * suppression in tests/lsan.supp (Assimp::BaseImporter::ReadFile) cannot
+ * match. The slow unwinder sees the whole stack. (Sanitizer builds only;
+ * ASAN_OPTIONS from the environment still override it.) */
+const char *__asan_default_options(void);
+__attribute__((used)) const char *__asan_default_options(void)
+{
+    return "fast_unwind_on_malloc=0";
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     if (size < 1)

@@ -127,7 +127,10 @@ static int rc_region_mean(const rc_pass *g, const rc_region *r, const rs_layer *
             if (!rc_in_region(g, r, x, y))
                 continue;
             const float *v = rc_px(l, x, y);
-            double s = ch >= 0 ? v[ch] : ch == -1 ? v[0] - v[1] : ch == -2 ? v[1] - v[0] : (v[0] + v[1] + v[2]) / 3.0;
+            double s = ch >= 0    ? v[ch]
+                       : ch == -1 ? v[0] - v[1]
+                       : ch == -2 ? v[1] - v[0]
+                                  : (v[0] + v[1] + v[2]) / 3.0;
             sum += s;
             n++;
         }
@@ -249,8 +252,9 @@ static int rc_shadow_behind_box(const char *run_on, const char *run_off, rc_shad
         return RS_ERR;
     }
     const rc_region floor = {{-0.97f, -0.05f, -1.0f}, {0.97f, 0.05f, 0.95f}, {0, 1, 0}, 0.9f, 0};
-    const rs_layer *lp = rc_layer(&g, "lightpos"), *rpos = rc_layer(&r, "position"), *rdep = rc_layer(&r, "depth"),
-                   *con = rc_layer(&lon, "color"), *coff = rc_layer(&loff, "color"), *dep = rc_layer(&g, "depth");
+    const rs_layer *lp = rc_layer(&g, "lightpos"), *rpos = rc_layer(&r, "position"),
+                   *rdep = rc_layer(&r, "depth"), *con = rc_layer(&lon, "color"),
+                   *coff = rc_layer(&loff, "color"), *dep = rc_layer(&g, "depth");
     double son = 0, soff = 0, lon_ = 0, loff_ = 0;
     for (int y = 0; y < dep->h; y++)
         for (int x = 0; x < dep->w; x++) {
@@ -280,7 +284,8 @@ static int rc_shadow_behind_box(const char *run_on, const char *run_off, rc_shad
                 for (int dy = -3; dy <= 3 && !near_edge; dy++)
                     for (int dx = -3; dx <= 3 && !near_edge; dx++) {
                         int qx = tx + dx, qy = fy + dy;
-                        if (qx >= 0 && qy >= 0 && qx < rdep->w && qy < rdep->h && rc_px(rpos, qx, qy)[1] > 0.01f)
+                        if (qx >= 0 && qy >= 0 && qx < rdep->w && qy < rdep->h &&
+                            rc_px(rpos, qx, qy)[1] > 0.01f)
                             near_edge = 1;
                     }
                 if (!near_edge) {
