@@ -523,7 +523,7 @@ int rs_variant_load_ini(rs_variant *v, const char *path)
     if (syntax_line && (!c.err_line || syntax_line < c.err_line)) {
         char text[64];
         quote_line(path, syntax_line, text, sizeof text);
-        rs_error("%s:%d: '%s': malformed line, want [section] or key = value", path, syntax_line, text);
+        rs_error("%s:%d: malformed line '%s', want [section] or key = value", path, syntax_line, text);
         return RS_ERR;
     }
     if (c.err_line) {

@@ -323,6 +323,15 @@ static int write_json(const char *dir, const run_args *a, const rt_manifest *m, 
     cJSON_AddNumberToObject(j, "vertices", sc->n_verts);
     cJSON_AddNumberToObject(j, "materials", sc->n_mats);
     cJSON_AddNumberToObject(j, "textures", sc->n_texs);
+    double att_bytes = 0;
+    for (int i = 0; i < m->n_passes; i++) {
+        int pw, ph;
+        pass_size(&m->passes[i], w, h, rsm, &pw, &ph);
+        for (int k = 0; k < m->passes[i].n_outputs; k++)
+            att_bytes += (double)pw * ph * rt_format_bytes(m->passes[i].outputs[k].format);
+    }
+    cJSON_AddNumberToObject(j, "attachment_bytes", att_bytes);
+    cJSON_AddNumberToObject(j, "warmup_frames", st->frames > 1 ? 1 : 0);
     cJSON *passes = cJSON_AddArrayToObject(j, "passes");
     double *col = rs_malloc((size_t)st->frames * sizeof(double));
     for (int i = 0; i < m->n_passes; i++) {
@@ -516,6 +525,10 @@ int run_main(int argc, char **argv)
     frame_ubo(&sc, &m, w, h, rsm, &fu);
     st.frames = a.frames;
     st.ms = rs_calloc((size_t)a.frames * (size_t)m.n_passes, sizeof(double));
+    /* With --frames N > 1 one uncounted warm-up frame comes first: the
+     * drivers compile shader variants and fault in memory on first use. */
+    if (a.frames > 1 && be->render(dev, &fu, first_pass, st.ms) != RS_OK)
+        goto done;
     for (int f = 0; f < a.frames; f++)
         if (be->render(dev, &fu, first_pass, st.ms + (size_t)f * (size_t)m.n_passes) != RS_OK)
             goto done;

@@ -394,8 +394,13 @@ static int pick_device(rt_device *d)
         .pQueueCreateInfos = &qci,
     };
     VK_TRY(d, "", d->vkCreateDevice(d->phys, &dci, NULL, &d->dev));
-    if (load_device_fns(d))
+    if (load_device_fns(d)) {
+        /* destroy() must not call a missing entry point: drop the device here */
+        if (d->vkDestroyDevice)
+            d->vkDestroyDevice(d->dev, NULL);
+        d->dev = VK_NULL_HANDLE;
         return RS_ERR;
+    }
     d->vkGetDeviceQueue(d->dev, d->qfam, 0, &d->queue);
     dl_iterate_phdr(pin_cb, NULL);
     return rt_vk_check_valid(d);
@@ -801,9 +806,9 @@ static void vk_destroy(rt_device *d)
     free(d->tex);
     free(d->set_store);
     warn_teardown(d);
-    if (d->messenger)
+    if (d->messenger && d->vkDestroyDebugUtilsMessengerEXT)
         d->vkDestroyDebugUtilsMessengerEXT(d->inst, d->messenger, NULL);
-    if (d->inst)
+    if (d->inst && d->vkDestroyInstance)
         d->vkDestroyInstance(d->inst, NULL); /* the pNext messenger still reports here */
     warn_teardown(d);
     if (d->lib)

@@ -399,8 +399,11 @@ int bench_main(int argc, char **argv)
             cJSON *r = run_once(&b, seed, backends[be], cornell, sizes[s], tag);
             if (r && !info_done) {
                 const cJSON *rn = cJSON_GetObjectItem(r, "renderer");
+                const cJSON *di = cJSON_GetObjectItem(r, "driver_info");
                 if (cJSON_IsString(rn))
-                    rs_buf_printf(&b.md, "Device: %s.\n\n", rn->valuestring);
+                    cJSON_AddStringToObject(b.root, "device", rn->valuestring);
+                if (cJSON_IsString(di) && di->valuestring[0])
+                    cJSON_AddStringToObject(b.root, "driver", di->valuestring);
                 info_done = 1;
             }
             char label[64];
@@ -536,6 +539,9 @@ int bench_main(int argc, char **argv)
         rs_buf_puts(&b.md, "\n");
     }
     free(cornell);
+    const cJSON *dv = cJSON_GetObjectItem(b.root, "device"), *dr = cJSON_GetObjectItem(b.root, "driver");
+    rs_buf_printf(&b.md, "Device: %s; driver: %s.\n", cJSON_IsString(dv) ? dv->valuestring : "?",
+                  cJSON_IsString(dr) ? dr->valuestring : "?");
     cJSON_AddNumberToObject(b.root, "peak_rss_kb", (double)b.peak_rss_kb);
     rs_buf_printf(&b.md, "Peak RSS of any child process: %.1f MiB.\n", b.peak_rss_kb / 1024.0);
 

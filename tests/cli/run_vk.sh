@@ -6,7 +6,7 @@
 # failure modes: no Vulkan driver, no validation layer, a validation message.
 # The semantic checks (what the passes compute) are in tests/test_vk.c.
 . "$(dirname "$0")/../lib.sh"
-. "$(dirname "$0")/run_common.sh"
+. "$(dirname "$0")/../run_common.sh"
 run_common_setup || exit 1
 
 run_common_outputs vk

@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# `rsmc bench --quick` runs and writes valid JSON (no speed is asserted).
+source "$(dirname "$0")/../lib.sh"
+cd "$ROOT"
+check_exit "bench --quick exits 0" 0 "$RSMC" bench --quick -o "$T/b"
+check "bench.json is valid JSON with generator and runs" python3 - "$T/b/bench.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["quick"] is True and j["cores"] >= 1
+g = j["generator"]
+assert g["cold_s"] > 0 and g["cached_s"] > 0
+runs = j["runs"]
+assert {r["backend"] for r in runs} == {"gl", "vk", "gl-spirv"}, runs
+for r in runs:
+    assert r["frame_ms"] > 0, r
+    assert all(v > 0 for v in r["pass_ms_median"].values()), r
+assert len(j["baked_vs_dynamic"]) == 3
+PY
+check "bench.md has the tables" grep -q "Baked vs --mode dynamic" "$T/b/bench.md"
+check "bench leaves no work folder" test ! -e "$T/b/work"
+check_exit "bench rejects unknown flags" 2 "$RSMC" bench --bogus
