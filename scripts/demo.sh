@@ -20,6 +20,6 @@ set +e
 "$RSMC" diff "$OUT/run-gl" "$OUT/run-vk" -o "$OUT/diff-gl-vk"
 rc=$?
 set -e
-echo "overview: $OUT/run-gl/png/../overview.png"
+echo "overview: $OUT/run-gl/overview.png"
 echo "report: $(cd "$OUT/diff-gl-vk" && pwd)/report.html"
 exit $rc
