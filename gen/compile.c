@@ -208,7 +208,9 @@ static void lit(rs_buf *b, float f)
  * of a const: glslang turns a const array indexed in a loop into a copy of
  * the whole array per lookup, which Mesa's SPIR-V paths do not remove
  * (lighting at 256 x 256 on lavapipe: 2321 ms const, 131 ms global). The
- * values, and so the images, are the same. */
+ * values, and so the images, are the same. The GL SPIR-V is compiled from
+ * its own text (target GEN_TARGET_GL_SPV), not from the GL GLSL one, so it
+ * gets the globals too (docs/PERF.md: gl-spirv lighting 10x slower before). */
 static char *const_array(gen_target target, const char *type, int width, const char *name, const float *a, int n,
                          int comps)
 {
@@ -309,6 +311,10 @@ char *gen_subst_value(const char *name, int pass, gen_target target, const gen_o
         return count_decl(dyn, name, "ssao_noise", b->noise_m);
     if (!strcmp(name, "BLUR_SIZE"))
         return count_decl(dyn, name, "blur_size", v->blur_size);
+    if (!strcmp(name, "SSAO_DIV")) /* structural (the pass size), a constant in both modes */
+        return v->ssao_scale == 0.5f    ? rs_strdup("const int SSAO_DIV = 2; // ssao.scale 0.5")
+               : v->ssao_scale == 0.25f ? rs_strdup("const int SSAO_DIV = 4; // ssao.scale 0.25")
+                                        : rs_strdup("const int SSAO_DIV = 1; // ssao.scale 1");
     if (!strcmp(name, "RSM_SAMPLES"))
         return count_decl(dyn, name, "rsm_samples", b->rsm.n);
     if (!strcmp(name, "PCSS_SAMPLES"))
@@ -490,12 +496,14 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
     if (o->glsl410)
         snprintf(f->glsl410, sizeof f->glsl410, "glsl410/%s.%s", pi->name, ext);
 
-    gen_spec_out gl = {0}, vk = {0}, g410 = {0};
+    gen_spec_out gl = {0}, vk = {0}, g410 = {0}, glspv = {0};
     uint32_t *wvk = NULL, *wgl = NULL;
     size_t nvk = 0, ngl = 0;
     int rc = specialize_stage(o, v, b, key, pass, stage, GEN_TARGET_GL_GLSL, 450, &gl);
     if (rc == RS_OK)
         rc = specialize_stage(o, v, b, key, pass, stage, GEN_TARGET_VK_SPV, 450, &vk);
+    if (rc == RS_OK)
+        rc = specialize_stage(o, v, b, key, pass, stage, GEN_TARGET_GL_SPV, 450, &glspv);
     if (rc == RS_OK && o->glsl410)
         rc = specialize_stage(o, v, b, key, pass, stage, GEN_TARGET_GL_GLSL, 410, &g410);
     if (rc == RS_OK)
@@ -505,7 +513,7 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
     if (rc == RS_OK)
         rc = compile_one(&vk, stage, GEN_TARGET_VK_SPV, 450, o, key, &wvk, &nvk);
     if (rc == RS_OK)
-        rc = compile_one(&gl, stage, GEN_TARGET_GL_SPV, 450, o, key, &wgl, &ngl);
+        rc = compile_one(&glspv, stage, GEN_TARGET_GL_SPV, 450, o, key, &wgl, &ngl);
     if (rc == RS_OK) {
         hex_of(gl.text, gl.len, f->hash_glsl);
         hex_of(wvk, nvk * 4, f->hash_spv_vk);
@@ -525,6 +533,7 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
     gen_spec_out_free(&gl);
     gen_spec_out_free(&vk);
     gen_spec_out_free(&g410);
+    gen_spec_out_free(&glspv);
     return rc;
 }
 

@@ -53,7 +53,7 @@ const gen_pass_info gen_passes[GEN_N_PASSES] = {
         .frag_template = "ssao.frag",
         .vert_subst = {"VERTEX_ID"},
         .frag_subst = {"PARAMS_BLOCK", "SSAO_SWITCH", "SSAO_KERNEL_SIZE", "SSAO_NOISE_SIZE", "SSAO_RADIUS",
-                       "SSAO_BIAS", "SSAO_POWER", "SSAO_KERNEL", "SSAO_NOISE", "INPUTS", "OUTPUTS"},
+                       "SSAO_BIAS", "SSAO_POWER", "SSAO_KERNEL", "SSAO_NOISE", "SSAO_DIV", "INPUTS", "OUTPUTS"},
         .n_outputs = 1,
         .outputs = {{"ao", RT_FMT_R16F, {1, 0, 0, 0}}},
         .n_inputs = 3,
@@ -69,7 +69,7 @@ const gen_pass_info gen_passes[GEN_N_PASSES] = {
         .vert_template = "fullscreen.vert",
         .frag_template = "blur.frag",
         .vert_subst = {"VERTEX_ID"},
-        .frag_subst = {"PARAMS_BLOCK", "BLUR_SIZE", "INPUTS", "OUTPUTS"},
+        .frag_subst = {"PARAMS_BLOCK", "BLUR_SIZE", "SSAO_DIV", "INPUTS", "OUTPUTS"},
         .n_outputs = 1,
         .outputs = {{"ao", RT_FMT_R16F, {1, 0, 0, 0}}},
         .n_inputs = 2,
@@ -103,6 +103,17 @@ const gen_pass_info gen_passes[GEN_N_PASSES] = {
                    {"blur", "ao", "blur_ao"}},
     },
 };
+
+rt_size_kind gen_pass_size(int pass, const rs_variant *v)
+{
+    if (!strcmp(gen_passes[pass].name, "ssao")) {
+        if (v->ssao_scale == 0.5f)
+            return RT_SIZE_SCREEN_HALF;
+        if (v->ssao_scale == 0.25f)
+            return RT_SIZE_SCREEN_QUARTER;
+    }
+    return gen_passes[pass].size;
+}
 
 /* ---- Params buffer (dynamic mode) --------------------------------------- */
 
@@ -395,7 +406,7 @@ char *gen_manifest_text(const gen_manifest_desc *d)
         cJSON *o = cJSON_CreateObject();
         cJSON_AddStringToObject(o, "name", pi->name);
         cJSON_AddStringToObject(o, "draw", draw_name(pi->draw));
-        cJSON_AddStringToObject(o, "size", pi->size == RT_SIZE_RSM ? "rsm" : "screen");
+        cJSON_AddStringToObject(o, "size", rt_size_name(gen_pass_size(p, d->variant)));
         cJSON_AddBoolToObject(o, "uses_material", pi->uses_material != 0);
         cJSON_AddBoolToObject(o, "uses_params", d->dynamic && pi->has_params);
         cJSON *outs = cJSON_AddArrayToObject(o, "outputs");

@@ -45,6 +45,9 @@ typedef struct gen_pass_info {
 } gen_pass_info;
 
 extern const gen_pass_info gen_passes[GEN_N_PASSES];
+/* Size kind of pass P for variant V: gen_passes[P].size, except the ssao
+ * pass at ssao.scale 0.5 / 0.25 (screen_half / screen_quarter). */
+rt_size_kind gen_pass_size(int pass, const rs_variant *v);
 /* Every template file, in hashing order (NULL-terminated). */
 extern const char *const gen_template_files[];
 

@@ -32,6 +32,7 @@
  *   ssao.noise              int    4        1..16
  *   ssao.power              float  1.0      (0, 16]
  *   ssao.radius             float  0.5      (0, 1000]     view-space units
+ *   ssao.scale              float  1.0      0.25|0.5|1    ssao pass resolution / screen
  *   ssao.seed               seed   3        0..4294967295
  *
  * Bools accept true/false, 1/0, yes/no, on/off (any letter case). Floats are
@@ -103,6 +104,7 @@ static const param params[] = {
     {"ssao.noise", T_INT, OFF(ssao_noise), 4, 1, 16, 0, 0, NULL},
     {"ssao.power", T_FLOAT, OFF(ssao_power), 1.0, 0, 16, 1, 0, NULL},
     {"ssao.radius", T_FLOAT, OFF(ssao_radius), 0.5, 0, 1000, 1, 0, NULL},
+    {"ssao.scale", T_FLOAT, OFF(ssao_scale), 1.0, 0.25, 1, 0, 0, NULL},
     {"ssao.seed", T_SEED, OFF(ssao_seed), 3, 0, SEED_MAX, 0, 0, NULL},
 };
 #define N_PARAMS ((int)RS_COUNT(params))
@@ -147,6 +149,12 @@ static int get_int(const rs_variant *v, const param *p)
 static void put_int(rs_variant *v, const param *p, int x) { memcpy(field(v, p), &x, sizeof x); }
 
 /* Text of the allowed values, e.g. "1..1024", "(0, 1]", "paper|uniform". */
+/* ssao.scale takes one of a few values, not a range. */
+static int is_choice_param(const param *p)
+{
+    return strcmp(p->key, "ssao.scale") == 0;
+}
+
 static void range_text(const param *p, char *buf, size_t cap)
 {
     char a[32], b[32];
@@ -161,6 +169,10 @@ static void range_text(const param *p, char *buf, size_t cap)
         snprintf(buf, cap, "0..4294967295");
         break;
     case T_FLOAT:
+        if (is_choice_param(p)) {
+            snprintf(buf, cap, "0.25|0.5|1");
+            break;
+        }
         snprintf(a, sizeof a, "%g", p->lo);
         snprintf(b, sizeof b, "%g", p->hi);
         snprintf(buf, cap, "%c%s, %s%c", p->lo_open ? '(' : '[', a, b, p->hi_open ? ')' : ']');
@@ -193,6 +205,8 @@ static int float_in_range(const param *p, float f)
 {
     if (!isfinite(f))
         return 0;
+    if (is_choice_param(p))
+        return f == 0.25f || f == 0.5f || f == 1.0f;
     if (p->lo_open ? !(f > (float)p->lo) : !(f >= (float)p->lo))
         return 0;
     if (p->hi_open ? !(f < (float)p->hi) : !(f <= (float)p->hi))
@@ -717,6 +731,11 @@ int rs_variant_from_json(rs_variant *v, const cJSON *obj, const char *origin)
     for (int i = 0; i < N_PARAMS; i++) {
         const param *p = &params[i];
         const cJSON *it = cJSON_GetObjectItemCaseSensitive(obj, p->key);
+        if (!it && is_choice_param(p)) {
+            /* manifests written before ssao.scale existed: full resolution */
+            tmp.ssao_scale = 1.0f;
+            continue;
+        }
         if (!it) {
             rs_error("%s: missing key '%s'", origin, p->key);
             return RS_ERR;

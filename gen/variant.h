@@ -59,6 +59,8 @@ typedef struct rs_variant {
     float ssao_power;         /* ssao.power, 1.0 */
     int ssao_noise;           /* ssao.noise, 4 */
     uint32_t ssao_seed;       /* ssao.seed, 3 */
+    float ssao_scale;         /* ssao.scale, 1.0: ssao pass at ceil(w*scale) x ceil(h*scale);
+                                 0.25, 0.5 or 1 (rs_variant_from_json: missing = 1) */
     /* blur.* / lighting.* */
     int blur_size;            /* blur.size, 4 */
     float lighting_ambient;   /* lighting.ambient, 0.3 */

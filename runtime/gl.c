@@ -439,8 +439,7 @@ static int make_pass(rt_device *dev, int i)
 {
     const rt_pass_desc *p = &dev->m->passes[i];
     gl_pass *gp = &dev->pass[i];
-    gp->w = p->size == RT_SIZE_RSM ? dev->rsm_size : dev->width;
-    gp->h = p->size == RT_SIZE_RSM ? dev->rsm_size : dev->height;
+    rt_size_extent(p->size, dev->width, dev->height, dev->rsm_size, &gp->w, &gp->h);
     glCreateFramebuffers(1, &gp->fbo);
     GLenum bufs[RT_MAX_ATTACHMENTS];
     int n_color = 0;

@@ -143,8 +143,7 @@ static int parse_args(int argc, char **argv, run_args *a)
 
 static void pass_size(const rt_pass_desc *p, int w, int h, int rsm, int *pw, int *ph)
 {
-    *pw = p->size == RT_SIZE_RSM ? rsm : w;
-    *ph = p->size == RT_SIZE_RSM ? rsm : h;
+    rt_size_extent(p->size, w, h, rsm, pw, ph);
 }
 
 /* Swaps between memory order (row 0 = bottom) and file order (row 0 = top). */

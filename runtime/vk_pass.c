@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "compile.h" /* gen_validate_spv */
 #include "util.h"
 #include "vk_internal.h"
 
@@ -81,6 +82,20 @@ static int make_module(rt_device *d, const char *ctx, const char *stage, const r
                  c->spv_vk_words);
         return RS_ERR;
     }
+    /* invalid SPIR-V is undefined behaviour for vkCreateShaderModule (lavapipe
+     * can fail the pipeline with VK_ERROR_UNKNOWN or crash): validate first */
+    char *msg = NULL;
+    if (gen_validate_spv(GEN_TARGET_VK_SPV, c->spv_vk, c->spv_vk_words, &msg) != RS_OK) {
+        char line[512];
+        snprintf(line, sizeof line, "%s", msg ? msg : "validation failed");
+        for (char *q = line; *q; q++)
+            if (*q == '\n' || *q == '\r')
+                *q = ' ';
+        rs_error("vk: %s%s shader: invalid SPIR-V: %s", ctx, stage, line);
+        free(msg);
+        return RS_ERR;
+    }
+    free(msg);
     VkShaderModuleCreateInfo ci = {
         .sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO,
         .codeSize = c->spv_vk_words * sizeof(uint32_t),
@@ -508,8 +523,10 @@ int rt_vk_make_passes(rt_device *d)
         const rt_pass_desc *p = &m->passes[i];
         vk_pass *vp = &d->pass[i];
         snprintf(ctx, sizeof ctx, "pass '%s': ", p->name);
-        vp->w = (uint32_t)(p->size == RT_SIZE_RSM ? d->rsm_size : d->width);
-        vp->h = (uint32_t)(p->size == RT_SIZE_RSM ? d->rsm_size : d->height);
+        int pw, ph;
+        rt_size_extent(p->size, d->width, d->height, d->rsm_size, &pw, &ph);
+        vp->w = (uint32_t)pw;
+        vp->h = (uint32_t)ph;
         if (p->n_outputs < 1 || p->n_outputs > RT_MAX_ATTACHMENTS || p->n_inputs < 0 ||
             p->n_inputs > RT_MAX_INPUTS) {
             rs_error("vk: %s%d outputs, %d inputs, want 1..%d, 0..%d", ctx, p->n_outputs, p->n_inputs,

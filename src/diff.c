@@ -32,33 +32,40 @@
 #include "image.h"
 #include "util.h"
 
-/* Default tolerances per attachment kind. PROVISIONAL: chosen by hand from
- * the formats, not yet measured across gl / vk / gl-spirv (the lead measures
- * and updates them). Reasoning: positions are float32 from the same matrices,
- * so 1e-4 of the scene extent is far above rounding; normals are RGBA16F
- * (about 0.06 deg of quantisation), 0.5 deg allows a different interpolation
- * order; depth is D32F from identical matrices, 1e-5 absolute; ao and colour
- * are half floats behind thresholds (an SSAO sample or a shadow lookup can
- * flip at a comparison edge), so 0.02 absolute with 0.5 % of pixels allowed
- * to exceed it. Geometry kinds allow 0.1 % of pixels (silhouette edges where
- * two rasterisers may pick different triangles). lightpos is computed from
- * matrices (float32), 1e-4 absolute.
- * First measurements (2026-12-14, llvmpipe / lavapipe, largest typed error
- * over the whole image): Cornell 160x160 gl vs vk: position 5.4e-7 rel,
- * normal 0.024 deg, depth 6e-8, lightpos 5e-7, ao 0, colour 0.014 (one RSM
- * texel of 1M differs in coverage); gl vs gl-spirv: colour 2.4e-4; bunny /
- * sponza 256x256 gl vs vk: position <= 6e-5 rel, ao 0.25 on 0.026 % of the
- * pixels (sponza), colour 0.039 on 0.0015 % (bunny). The conference room
- * differs on 24 % of its pixels between GLSL and SPIR-V (coplanar faces with
- * opposite normals z-fighting with culling off), beyond any tolerance. */
+/* Default tolerances per attachment kind, measured across gl / vk / gl-spirv
+ * (Mesa llvmpipe / lavapipe, 2026-12-14; tables and commands in
+ * docs/EQUIVALENCE.md): seed variant, Cornell box 512x512, bunny, sponza and
+ * conference room 256x256, rsm.size 256, all three backend pairs, plus the
+ * variant matrix of tests/cli/equivalence.sh. Every difference is either
+ * bulk rounding (most pixels, tiny) or an outlier (a pixel where the two
+ * rasterisers or a comparison pick differently: an SSAO sample or a shadow
+ * lookup flipping at its threshold, coincident faces of different materials
+ * in the conference room). The value bounds the bulk, about 5x its worst;
+ * the fraction bounds the outliers, 3-10x their worst:
+ *   position  worst 5.2e-5 rel (conference rsm; 2.3e-5 gbuffer)  -> 3e-4
+ *   normal    worst 0.22 deg (conference gbuffer; 0.04 elsewhere) -> 1 deg;
+ *             outliers 0.029 % (conference rsm, coincident faces)  -> 0.2 %
+ *   depth     worst 1.36e-5 (conference rsm, D32F ortho)           -> 5e-5
+ *   lightpos  worst 1.5e-5                                         -> 1e-4
+ *   ao        bulk 1.5e-3 (half floats); outliers 0.021 = 1/48 (one
+ *             SSAO sample) on 0.017 % (sponza)                     -> 0.01, 0.1 %
+ *   color     bulk < 2e-3; outliers (shadow / SSAO flips, coincident
+ *             faces) up to 0.74 on 0.017 % (conference)            -> 0.01, 0.1 %
+ *   flux      bulk 9.8e-4; outliers 0.081 % (conference rsm)       -> 0.01, 0.5 %
+ *   albedo, emissive  bulk 4.9e-4; one outlier pixel (0.0015 %)    -> 0.01, 0.1 %
+ * Absolute colour bounds assume HDR values below 16 (one half-float ulp is
+ * 0.0078 up to 16): for brighter scenes pass --tolerances. Negative checks
+ * (docs/EQUIVALENCE.md, tests/cli/equivalence.sh): rsm.intensity 1.0 vs 1.1,
+ * ssao.radius 0.5 vs 0.6, ssao.bias 0.025 vs 0.03, rsm.radius 0.09 vs 0.1
+ * and a one-pixel camera shift all fail. */
 static const rs_tol default_tol[RS_KIND_COUNT] = {
-    [RS_KIND_POSITION] = {1e-4, 0.001}, /* relative to the scene extent */
-    [RS_KIND_NORMAL] = {0.5, 0.001},    /* degrees */
-    [RS_KIND_DEPTH] = {1e-5, 0.001},    /* absolute */
-    [RS_KIND_AO] = {0.02, 0.005},       /* absolute */
-    [RS_KIND_COLOR] = {0.02, 0.005},    /* absolute, linear HDR */
-    [RS_KIND_FLUX] = {0.02, 0.005},     [RS_KIND_ALBEDO] = {0.02, 0.005},
-    [RS_KIND_LIGHTPOS] = {1e-4, 0.001}, [RS_KIND_EMISSIVE] = {0.02, 0.005},
+    [RS_KIND_POSITION] = {3e-4, 0.001}, /* relative to the scene extent */
+    [RS_KIND_NORMAL] = {1.0, 0.002},    /* degrees */
+    [RS_KIND_DEPTH] = {5e-5, 0.001},    /* absolute */
+    [RS_KIND_AO] = {0.01, 0.001},       /* absolute */
+    [RS_KIND_COLOR] = {0.01, 0.001},    /* absolute, linear HDR */
+    [RS_KIND_FLUX] = {0.01, 0.005},     [RS_KIND_ALBEDO] = {0.01, 0.001},
+    [RS_KIND_LIGHTPOS] = {1e-4, 0.001}, [RS_KIND_EMISSIVE] = {0.01, 0.001},
 };
 
 static const char *const kind_names[RS_KIND_COUNT] = {

@@ -302,8 +302,13 @@ static int load_pass(const loader *L, rt_manifest *m, const cJSON *po, int index
         p->size = RT_SIZE_RSM;
     else if (size && !strcmp(size, "screen"))
         p->size = RT_SIZE_SCREEN;
+    else if (size && !strcmp(size, "screen_half"))
+        p->size = RT_SIZE_SCREEN_HALF;
+    else if (size && !strcmp(size, "screen_quarter"))
+        p->size = RT_SIZE_SCREEN_QUARTER;
     else {
-        rs_error("%s: pass '%s': size=%s, want rsm or screen", L->mpath, name, size ? size : "(missing)");
+        rs_error("%s: pass '%s': size=%s, want rsm, screen, screen_half or screen_quarter", L->mpath, name,
+                 size ? size : "(missing)");
         return RS_ERR;
     }
     if (get_bool(po, "uses_material", &p->uses_material) != RS_OK ||
@@ -430,6 +435,43 @@ static int load_root(const loader *L, rt_manifest *m, const cJSON *root)
         m->params_blob_size = len;
     }
     return RS_OK;
+}
+
+const char *rt_size_name(rt_size_kind k)
+{
+    switch (k) {
+    case RT_SIZE_RSM:
+        return "rsm";
+    case RT_SIZE_SCREEN_HALF:
+        return "screen_half";
+    case RT_SIZE_SCREEN_QUARTER:
+        return "screen_quarter";
+    case RT_SIZE_SCREEN:
+        break;
+    }
+    return "screen";
+}
+
+int rt_size_divisor(rt_size_kind k)
+{
+    switch (k) {
+    case RT_SIZE_RSM:
+        return 0;
+    case RT_SIZE_SCREEN_HALF:
+        return 2;
+    case RT_SIZE_SCREEN_QUARTER:
+        return 4;
+    case RT_SIZE_SCREEN:
+        break;
+    }
+    return 1;
+}
+
+void rt_size_extent(rt_size_kind k, int w, int h, int rsm, int *pw, int *ph)
+{
+    int d = rt_size_divisor(k);
+    *pw = d ? (w + d - 1) / d : rsm;
+    *ph = d ? (h + d - 1) / d : rsm;
 }
 
 int rt_manifest_load(const char *dir, rt_manifest *m)

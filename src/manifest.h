@@ -32,7 +32,9 @@ int rt_format_is_depth(rt_format f);
 int rt_format_bytes(rt_format f);      /* bytes per texel */
 
 typedef enum { RT_DRAW_SCENE_LIGHT = 0, RT_DRAW_SCENE_CAMERA, RT_DRAW_FULLSCREEN } rt_draw_kind;
-typedef enum { RT_SIZE_SCREEN = 0, RT_SIZE_RSM } rt_size_kind;
+/* "screen", "rsm", "screen_half" (ceil(w/2) x ceil(h/2)), "screen_quarter"
+ * (ceil(w/4) x ceil(h/4)); the ssao pass at ssao.scale 0.5 / 0.25. */
+typedef enum { RT_SIZE_SCREEN = 0, RT_SIZE_RSM, RT_SIZE_SCREEN_HALF, RT_SIZE_SCREEN_QUARTER } rt_size_kind;
 
 typedef struct rt_attachment_desc {
     char name[32];   /* "position" ... ; depth attachments are named "depth" */
@@ -89,5 +91,11 @@ void rt_manifest_free(rt_manifest *m);
 /* Index of the pass named NAME, or -1; index of its attachment, or -1. */
 int rt_manifest_pass(const rt_manifest *m, const char *name);
 int rt_manifest_attachment(const rt_pass_desc *p, const char *name);
+/* Manifest name of a size kind ("screen" ...). */
+const char *rt_size_name(rt_size_kind k);
+/* Screen divisor of a size kind: 1 screen, 2 half, 4 quarter (0 for rsm). */
+int rt_size_divisor(rt_size_kind k);
+/* Width and height of a pass of kind K for a W x H screen and an RSM of RSM texels. */
+void rt_size_extent(rt_size_kind k, int w, int h, int rsm, int *pw, int *ph);
 
 #endif

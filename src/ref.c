@@ -112,11 +112,15 @@ void rs_ref_frame_fill(const rs_scene *s, const rs_variant *v, int w, int h, rs_
     f->screen[2] = v->rsm_size;
 }
 
-float rs_ref_ssao_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
-                        int x, int y)
+/* ssao pixel (x, y) of a pass at 1/DIV of the screen (ssao.scale): it
+ * reads the G-buffer texel (DIV x, DIV y) (the lower-left texel of its
+ * DIV x DIV block; always inside the screen since the pass is
+ * ceil(w/DIV) wide) and indexes the noise by its own pixel (x, y). */
+static float ssao_pixel_div(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
+                            int x, int y, int div)
 {
     const int w = in->w, h = in->h;
-    const long i = (long)y * w + x;
+    const long i = (long)(y * div) * w + x * div;
     if (in->g_depth[i] == 1.0f || !v->ssao_enabled)
         return 1.0f;
     float P4[4], n[3];
@@ -155,23 +159,39 @@ float rs_ref_ssao_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs
     return powf(1.0f - occlusion / (float)b->kernel_n, v->ssao_power);
 }
 
+float rs_ref_ssao_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
+                        int x, int y)
+{
+    return ssao_pixel_div(in, f, v, b, x, y, 1);
+}
+
 void rs_ref_blur_offsets(int size, int *lo, int *hi)
 {
     *lo = -(size / 2);
     *hi = *lo + size - 1; /* = ceil(B/2) - 1 */
 }
 
-float rs_ref_blur_pixel(const float *ao, const float *depth, int w, int h, int size, int x, int y)
+/* Blur of screen pixel (x, y) (W x H, DEPTH screen-sized) from AO of
+ * AW x AH = ceil(W/DIV) x ceil(H/DIV): the B x B taps lie in AO's texel
+ * space around (x / DIV, y / DIV) (integer division), clamped to AO. */
+static float blur_pixel_div(const float *ao, int aw, int ah, const float *depth, int w, int size, int x, int y,
+                            int div)
 {
     if (depth && depth[(long)y * w + x] == 1.0f)
         return 1.0f;
     int lo, hi;
     rs_ref_blur_offsets(size, &lo, &hi);
+    const int cx = x / div, cy = y / div;
     float sum = 0.0f;
     for (int dy = lo; dy <= hi; dy++) /* rows outer, columns inner, as blur.frag */
         for (int dx = lo; dx <= hi; dx++)
-            sum += ao[(long)clampi(y + dy, 0, h - 1) * w + clampi(x + dx, 0, w - 1)];
+            sum += ao[(long)clampi(cy + dy, 0, ah - 1) * aw + clampi(cx + dx, 0, aw - 1)];
     return sum / (float)(size * size);
+}
+
+float rs_ref_blur_pixel(const float *ao, const float *depth, int w, int h, int size, int x, int y)
+{
+    return blur_pixel_div(ao, w, h, depth, w, size, x, y, 1);
 }
 
 static float shadow_lookup(const rs_ref_inputs *in, float u, float v, float zrb)
@@ -305,20 +325,23 @@ void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const
 
 /* ------------------------------------------------------------------ command */
 
-/* Tolerances of `rsmc ref` (CPU vs GPU), measured 2026-12-14 with the
- * default and seed variants (pcss/pcf/hard, uniform weights, ssao.power 2,
- * kernel 16, blur 5) on Cornell box 160x160 and 512x512, bunny, sponza and
- * conference room 256x256, gl, vk and gl-spirv (llvmpipe / lavapipe):
- *   ssao max abs 4.9e-4, blur 4.7e-4, lighting 1.95e-3 everywhere, i.e. the
- *   half-float rounding of the R16F / RGBA16F outputs (half ulp at 1 and at
- *   4..8), except sponza on vk: one SSAO sample flipping at q == s.z + bias
- *   on 0.003 % of the pixels (max abs 0.0208 = 1/K, K = 48).
- * Hence: ao 0.005 absolute (10 half-ulps at 1) with 0.1 % of pixels allowed
- * to exceed it (sample flips); blur is a plain average of the same inputs,
- * 0.002 and no failing pixel; colour 0.02 absolute (covers half rounding up
- * to values of 32) with 0.1 % allowed (shadow-lookup flips at
- * z_r - bias == depth). --tolerances overrides, sections [ao] [color]
- * [ssao.ao] [blur.ao] [lighting.color]. */
+/* Tolerances of `rsmc ref` (CPU vs GPU), measured 2026-12-14 (tables and
+ * commands in docs/EQUIVALENCE.md) with the seed variant on Cornell box
+ * 512x512, bunny, sponza and conference room 256x256, and the whole variant
+ * matrix of tests/cli/equivalence.sh (1-sample counts, features off,
+ * pcf/hard, paper/uniform weights, baked and dynamic) at 112-128 px, on gl,
+ * vk and gl-spirv (llvmpipe / lavapipe):
+ *   ssao max abs 4.9e-4, blur 4.8e-4, lighting 1.95e-3 everywhere, with no
+ *   failing pixel: the half-float rounding of the R16F / RGBA16F outputs
+ *   (half ulp at 1 and at 4..8). An earlier template revision also showed
+ *   one SSAO sample flipping at q == s.z + bias on 0.003 % of sponza's
+ *   pixels on vk (max abs 0.0208 = 1/K, K = 48).
+ * Hence: ao 0.005 absolute (10x the worst, 10 half-ulps at 1) with 0.1 % of
+ * pixels allowed to exceed it (sample flips); blur is a plain average of the
+ * same inputs, 0.002 (4x) and no failing pixel; colour 0.02 absolute (10x,
+ * and half rounding up to values of 32) with 0.1 % allowed (shadow-lookup
+ * flips at z_r - bias == depth). --tolerances overrides, sections [ao]
+ * [color] [ssao.ao] [blur.ao] [lighting.color]. */
 static void ref_tol_defaults(rs_tol_table *t)
 {
     rs_tol_defaults(t);
@@ -481,6 +504,7 @@ typedef struct ref_state {
     float *r_pos, *r_nrm, *r_flux, *r_depth;
     float *ssao, *blur, *color; /* GPU outputs, memory order */
     int w, h, rsm;
+    int sw, sh, sdiv; /* ssao pass size and screen divisor (ssao.scale) */
 } ref_state;
 
 static void state_free(ref_state *s)
@@ -559,10 +583,20 @@ static int load_state(const char *run, ref_state *s)
         !(s->g_lp = take_layer(run, "gbuffer", &s->passes[1], "lightpos", 4, &w, &h)) ||
         !(s->g_em = take_layer(run, "gbuffer", &s->passes[1], "emissive", 4, &w, &h)) ||
         !(s->g_depth = take_layer(run, "gbuffer", &s->passes[1], "depth", 1, &w, &h)) ||
-        !(s->ssao = take_layer(run, "ssao", &s->passes[2], "ao", 1, &w, &h)) ||
+        !(s->ssao = take_layer(run, "ssao", &s->passes[2], "ao", 1, &s->sw, &s->sh)) ||
         !(s->blur = take_layer(run, "blur", &s->passes[3], "ao", 1, &w, &h)) ||
         !(s->color = take_layer(run, "lighting", &s->passes[4], "color", 4, &w, &h)))
         return RS_ERR;
+    int si = rt_manifest_pass(&s->m, "ssao");
+    rt_size_kind sk = si >= 0 ? s->m.passes[si].size : RT_SIZE_SCREEN;
+    s->sdiv = rt_size_divisor(sk);
+    int want_w, want_h;
+    rt_size_extent(sk, w, h, rw, &want_w, &want_h);
+    if (s->sdiv < 1 || s->sw != want_w || s->sh != want_h) {
+        rs_error("%s/ssao.exr: size %dx%d, want %dx%d (pass size %s of %s/manifest.json)", run, s->sw, s->sh,
+                 want_w, want_h, rt_size_name(sk), s->shaders);
+        return RS_ERR;
+    }
     if (rw != rh || rw != s->m.params.rsm_size) {
         rs_error("%s/rsm.exr: size %dx%d, want rsm.size=%d of %s/manifest.json", run, rw, rh,
                  s->m.params.rsm_size, s->shaders);
@@ -669,6 +703,16 @@ int ref_main(int argc, char **argv)
     uint64_t st = a.seed;
     for (long i = 0; i < n; i++)
         idx[i] = full ? i : (long)(splitmix64(&st) % (uint64_t)npix);
+    /* the ssao pass may be smaller (ssao.scale): its own pixels, picked the same way */
+    const long snpix = (long)s.sw * s.sh;
+    long sn = full ? snpix : a.samples;
+    long *sidx = rs_malloc(sizeof(long) * (size_t)sn);
+    st = a.seed;
+    for (long i = 0; i < sn; i++)
+        sidx[i] = full ? i : (long)(splitmix64(&st) % (uint64_t)snpix);
+    const int pw[P_COUNT] = {s.sw, w, w}, ph[P_COUNT] = {s.sh, h, h};
+    const long pn[P_COUNT] = {sn, n, n};
+    long *const pidx[P_COUNT] = {sidx, idx, idx};
 
     /* CPU values and GPU values at those pixels, per pass */
     static const int nc[P_COUNT] = {1, 1, 4};
@@ -676,18 +720,18 @@ int ref_main(int argc, char **argv)
     float *cpu[P_COUNT], *gpu[P_COUNT];
     double t0 = rs_now(), secs[P_COUNT];
     for (int p = 0; p < P_COUNT; p++) {
-        cpu[p] = rs_calloc((size_t)n * nc[p], sizeof(float));
-        gpu[p] = rs_malloc(sizeof(float) * (size_t)n * nc[p]);
-        for (long i = 0; i < n; i++) {
-            int x = (int)(idx[i] % w), y = (int)(idx[i] / w);
+        cpu[p] = rs_calloc((size_t)pn[p] * nc[p], sizeof(float));
+        gpu[p] = rs_malloc(sizeof(float) * (size_t)pn[p] * nc[p]);
+        for (long i = 0; i < pn[p]; i++) {
+            int x = (int)(pidx[p][i] % pw[p]), y = (int)(pidx[p][i] / pw[p]);
             float *o = cpu[p] + i * nc[p];
             if (p == P_SSAO)
-                o[0] = rs_ref_ssao_pixel(&in, &f, v, bk, x, y);
+                o[0] = ssao_pixel_div(&in, &f, v, bk, x, y, s.sdiv);
             else if (p == P_BLUR)
-                o[0] = rs_ref_blur_pixel(s.ssao, s.g_depth, w, h, v->blur_size, x, y);
+                o[0] = blur_pixel_div(s.ssao, s.sw, s.sh, s.g_depth, w, v->blur_size, x, y, s.sdiv);
             else
                 rs_ref_lighting_pixel(&in, &f, v, bk, x, y, o);
-            memcpy(gpu[p] + i * nc[p], gpu_mem[p] + idx[i] * nc[p], sizeof(float) * (size_t)nc[p]);
+            memcpy(gpu[p] + i * nc[p], gpu_mem[p] + pidx[p][i] * nc[p], sizeof(float) * (size_t)nc[p]);
         }
         secs[p] = rs_now() - t0;
         t0 = rs_now();
@@ -729,22 +773,25 @@ int ref_main(int argc, char **argv)
         row->kind = rs_tol_kind_of(ref_att[p]);
         row->tol = rs_tol_for(&tol, ref_pass[p], ref_att[p]);
         rs_layer lg, lc;
+        const int W = pw[p], H = ph[p];
+        const long N = pn[p];
+        const long *ix = pidx[p];
         if (full) {
-            saved_layer(&lg, ref_att[p], gpu[p], w, h, nc[p]);
-            saved_layer(&lc, ref_att[p], cpu[p], w, h, nc[p]);
+            saved_layer(&lg, ref_att[p], gpu[p], W, H, nc[p]);
+            saved_layer(&lc, ref_att[p], cpu[p], W, H, nc[p]);
         } else {
-            rs_layer_init(&lg, ref_att[p], (int)n, 1, nc[p], 0);
-            rs_layer_init(&lc, ref_att[p], (int)n, 1, nc[p], 0);
-            memcpy(lg.data, gpu[p], sizeof(float) * (size_t)n * nc[p]);
-            memcpy(lc.data, cpu[p], sizeof(float) * (size_t)n * nc[p]);
+            rs_layer_init(&lg, ref_att[p], (int)N, 1, nc[p], 0);
+            rs_layer_init(&lc, ref_att[p], (int)N, 1, nc[p], 0);
+            memcpy(lg.data, gpu[p], sizeof(float) * (size_t)N * nc[p]);
+            memcpy(lc.data, cpu[p], sizeof(float) * (size_t)N * nc[p]);
         }
         float *err = rs_malloc(sizeof(float) * (size_t)lg.w * lg.h);
         rs_diff_layers(&lg, &lc, row->kind, row->tol, 0, &row->m, err);
         row->status = row->m.within ? RS_ROW_WITHIN : RS_ROW_OVER;
         if (!full) { /* sample index -> saved coordinates */
-            long wi = idx[row->m.worst_x];
-            row->m.worst_x = (int)(wi % w);
-            row->m.worst_y = h - 1 - (int)(wi / w);
+            long wi = ix[row->m.worst_x];
+            row->m.worst_x = (int)(wi % W);
+            row->m.worst_y = H - 1 - (int)(wi / W);
         }
         if (rc == RS_OK && a.out) {
             /* ref image: full, or the sampled pixels over zero */
@@ -753,28 +800,28 @@ int ref_main(int argc, char **argv)
                 *ol = lc;
                 lc.data = NULL;
             } else {
-                float *mem = rs_calloc((size_t)npix * nc[p], sizeof(float));
-                for (long i = 0; i < n; i++)
-                    memcpy(mem + idx[i] * nc[p], cpu[p] + i * nc[p], sizeof(float) * (size_t)nc[p]);
-                saved_layer(ol, ref_att[p], mem, w, h, nc[p]);
+                float *mem = rs_calloc((size_t)W * H * nc[p], sizeof(float));
+                for (long i = 0; i < N; i++)
+                    memcpy(mem + ix[i] * nc[p], cpu[p] + i * nc[p], sizeof(float) * (size_t)nc[p]);
+                saved_layer(ol, ref_att[p], mem, W, H, nc[p]);
                 free(mem);
             }
             char rel[128];
             snprintf(row->img_a, sizeof(row->img_a), "img/GPU.%s.%s.png", ref_pass[p], ref_att[p]);
             snprintf(row->img_b, sizeof(row->img_b), "img/CPU.%s.%s.png", ref_pass[p], ref_att[p]);
             rs_layer gl_full;
-            saved_layer(&gl_full, ref_att[p], gpu_mem[p], w, h, nc[p]);
+            saved_layer(&gl_full, ref_att[p], gpu_mem[p], W, H, nc[p]);
             rc = write_png_layer(stage.tmp_dir, row->img_a, &gl_full);
             rs_layer_free(&gl_full);
             if (rc == RS_OK)
                 rc = write_png_layer(stage.tmp_dir, row->img_b, ol);
             if (rc == RS_OK && full) {
-                uint8_t *px = rs_malloc((size_t)w * h * 3);
-                rs_diff_heat_rgb(err, w, h, px);
+                uint8_t *px = rs_malloc((size_t)W * H * 3);
+                rs_diff_heat_rgb(err, W, H, px);
                 snprintf(rel, sizeof(rel), "heat/%s.%s.png", ref_pass[p], ref_att[p]);
                 snprintf(row->heat, sizeof(row->heat), "%s", rel);
                 char *hp = rs_path_join(stage.tmp_dir, rel);
-                rc = rs_png_write(hp, w, h, 3, px);
+                rc = rs_png_write(hp, W, H, 3, px);
                 free(hp);
                 free(px);
             }
@@ -835,6 +882,7 @@ int ref_main(int argc, char **argv)
             rs_layer_free(&out_layers[p]);
     }
     free(idx);
+    free(sidx);
     state_free(&s);
     if (rc != RS_OK)
         return RS_EXIT_BAD_INPUT;

@@ -3,6 +3,7 @@
 
 #include <assert.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <ftw.h>
 #include <math.h>
 #include <signal.h>
@@ -11,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <time.h>
 #include <unistd.h>
 #include <xxhash.h>
@@ -165,8 +167,15 @@ int rs_write_file_atomic(const char *path, const void *data, size_t len)
     return RS_OK;
 }
 
+/* set by the interrupt handler while it removes the staged folder */
+static volatile sig_atomic_t g_stage_dying;
+
 int rs_mkdir_p(const char *path)
 {
+    /* interrupted: other threads (gen's compile pool) must not re-create
+     * folders inside the staged folder that the handler is removing */
+    if (g_stage_dying)
+        return RS_ERR;
     char *p = rs_strdup(path);
     for (char *s = p + 1; *s; s++) {
         if (*s != '/')
@@ -263,12 +272,118 @@ void rs_extension(const char *path, char *buf, size_t cap)
 static volatile sig_atomic_t g_stage_active;
 static char g_stage_tmp[4096];
 
+/* rm -rf for the signal handler: only async-signal-safe system calls (no
+ * malloc, no stdio, no nftw/opendir). The handler used rs_remove_tree, and
+ * a SIGINT that landed inside malloc() deadlocked on malloc's lock
+ * (tests/cli/interrupt.sh). Entries are read with getdents64 into a stack
+ * buffer; passes repeat because removing entries while reading a folder
+ * may skip some. */
+struct sig_dirent {
+    uint64_t d_ino;
+    int64_t d_off;
+    unsigned short d_reclen;
+    unsigned char d_type;
+    char d_name[];
+};
+
+static void sig_rm_entries(int dfd, int depth)
+{
+    union {
+        char c[2048];
+        uint64_t align;
+    } buf;
+    for (int pass = 0; pass < 64; pass++) {
+        int seen = 0, removed = 0;
+        long n;
+        lseek(dfd, 0, SEEK_SET);
+        while ((n = syscall(SYS_getdents64, dfd, buf.c, sizeof buf.c)) > 0) {
+            for (long off = 0; off < n;) {
+                const struct sig_dirent *e = (const struct sig_dirent *)(buf.c + off);
+                off += e->d_reclen;
+                const char *name = e->d_name;
+                if (name[0] == '.' && (name[1] == '\0' || (name[1] == '.' && name[2] == '\0')))
+                    continue;
+                seen++;
+                if (unlinkat(dfd, name, 0) == 0) {
+                    removed++;
+                    continue;
+                }
+                if (depth < 16) {
+                    int sub = openat(dfd, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+                    if (sub >= 0) {
+                        sig_rm_entries(sub, depth + 1);
+                        close(sub);
+                    }
+                }
+                if (unlinkat(dfd, name, AT_REMOVEDIR) == 0)
+                    removed++;
+            }
+        }
+        if (!seen || !removed)
+            break;
+    }
+}
+
+static void sig_rm_tree(const char *path)
+{
+    int fd = open(path, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+    if (fd >= 0) {
+        sig_rm_entries(fd, 0);
+        close(fd);
+    }
+    rmdir(path);
+}
+
 static void stage_signal(int sig)
 {
-    if (g_stage_active)
-        rs_remove_tree(g_stage_tmp);
+    if (g_stage_active) {
+        /* other threads may still be writing into the folder (gen compiles
+         * variants in a pool): remove until it stays gone for 1 ms */
+        g_stage_dying = 1;
+        const struct timespec ms = {0, 1000000};
+        for (int i = 0, gone = 0; i < 200 && gone < 2; i++) {
+            sig_rm_tree(g_stage_tmp);
+            gone = access(g_stage_tmp, F_OK) != 0 ? gone + 1 : 0;
+            nanosleep(&ms, NULL);
+        }
+    }
     signal(sig, SIG_DFL);
-    raise(sig);
+    raise(sig); /* delivered when the handler returns: the default action */
+}
+
+/* Blocks (BLOCK=1) or restores SIGINT and SIGTERM around the renames of a
+ * commit, so an interrupt cannot fall between them. */
+static void stage_block_signals(int block, sigset_t *old)
+{
+    sigset_t set;
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    if (block)
+        pthread_sigmask(SIG_BLOCK, &set, old);
+    else
+        pthread_sigmask(SIG_SETMASK, old, NULL);
+}
+
+/* The dispositions before rs_stage_begin: restored on release; a signal
+ * ignored on entry (nohup, `cmd &` in a script) stays ignored. */
+static struct sigaction g_old_int, g_old_term;
+
+static void stage_catch(int sig, struct sigaction *old)
+{
+    sigaction(sig, NULL, old);
+    if (old->sa_handler != SIG_IGN)
+        signal(sig, stage_signal);
+}
+
+static void stage_release(rs_stage *st)
+{
+    g_stage_active = 0;
+    sigaction(SIGINT, &g_old_int, NULL);
+    sigaction(SIGTERM, &g_old_term, NULL);
+    free(st->final_dir);
+    free(st->tmp_dir);
+    st->final_dir = st->tmp_dir = NULL;
 }
 
 int rs_stage_begin(rs_stage *st, const char *final_dir)
@@ -288,33 +403,25 @@ int rs_stage_begin(rs_stage *st, const char *final_dir)
     }
     free(parent);
     rs_remove_tree(st->tmp_dir);
-    if (rs_mkdir_p(st->tmp_dir) != RS_OK) {
-        free(st->final_dir);
-        free(st->tmp_dir);
-        st->final_dir = st->tmp_dir = NULL;
-        return RS_ERR;
-    }
+    /* the handler is in place before the folder exists: no window where an
+     * interrupt leaves it behind */
     snprintf(g_stage_tmp, sizeof g_stage_tmp, "%s", st->tmp_dir);
     g_stage_active = 1;
-    signal(SIGINT, stage_signal);
-    signal(SIGTERM, stage_signal);
+    stage_catch(SIGINT, &g_old_int);
+    stage_catch(SIGTERM, &g_old_term);
+    if (rs_mkdir_p(st->tmp_dir) != RS_OK) {
+        stage_release(st);
+        return RS_ERR;
+    }
     return RS_OK;
-}
-
-static void stage_release(rs_stage *st)
-{
-    g_stage_active = 0;
-    signal(SIGINT, SIG_DFL);
-    signal(SIGTERM, SIG_DFL);
-    free(st->final_dir);
-    free(st->tmp_dir);
-    st->final_dir = st->tmp_dir = NULL;
 }
 
 int rs_stage_commit(rs_stage *st)
 {
     char *old = NULL;
     int rc = RS_OK;
+    sigset_t mask;
+    stage_block_signals(1, &mask);
     if (rs_file_exists(st->final_dir)) {
         old = rs_sprintf("%s.old-%ld", st->final_dir, (long)getpid());
         rs_remove_tree(old);
@@ -336,6 +443,7 @@ int rs_stage_commit(rs_stage *st)
         free(old);
     }
     stage_release(st);
+    stage_block_signals(0, &mask); /* a pending interrupt acts now: SIG_DFL */
     return rc;
 }
 

@@ -1,10 +1,13 @@
 #version 450 core
 // blur.frag - B x B box filter of the ao, offsets -floor(B/2) .. ceil(B/2)-1,
-// clamped to the image; rows (y) outer, columns (x) inner.
+// clamped to the image; rows (y) outer, columns (x) inner. With ssao.scale < 1
+// the ao input is ceil(w / SSAO_DIV) x ceil(h / SSAO_DIV): the taps lie in its
+// texel space around px / SSAO_DIV (integer division), clamped to it.
 #include "common.glsl"
 
 @PARAMS_BLOCK@
 @BLUR_SIZE@
+@SSAO_DIV@
 
 @INPUTS@
 
@@ -17,12 +20,13 @@ void main()
         out_ao = 1.0;
         return;
     }
-    ivec2 size = frame.screen.xy;
+    ivec2 size = (frame.screen.xy + (SSAO_DIV - 1)) / SSAO_DIV;
+    ivec2 c = px / SSAO_DIV;
     int lo = -(BLUR_SIZE / 2);
     float sum = 0.0;
     for (int y = 0; y < BLUR_SIZE; ++y) {
         for (int x = 0; x < BLUR_SIZE; ++x) {
-            ivec2 p = clamp(px + ivec2(x + lo, y + lo), ivec2(0), size - 1);
+            ivec2 p = clamp(c + ivec2(x + lo, y + lo), ivec2(0), size - 1);
             sum += texelFetch(ssao_ao, p, 0).r;
         }
     }

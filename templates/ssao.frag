@@ -11,6 +11,7 @@
 @SSAO_POWER@
 @SSAO_KERNEL@
 @SSAO_NOISE@
+@SSAO_DIV@
 
 @INPUTS@
 
@@ -18,7 +19,12 @@
 
 void main()
 {
-    ivec2 px = ivec2(gl_FragCoord.xy);
+    // At ssao.scale < 1 this pass is ceil(w / SSAO_DIV) x ceil(h / SSAO_DIV):
+    // pixel spx reads the G-buffer texel SSAO_DIV * spx (the lower-left
+    // texel of its block, always inside the screen) and indexes the noise
+    // by its own pixel spx.
+    ivec2 spx = ivec2(gl_FragCoord.xy);
+    ivec2 px = spx * SSAO_DIV;
     if (texelFetch(g_depth, px, 0).r == 1.0) {
         out_ao = 1.0;
         return;
@@ -29,7 +35,7 @@ void main()
         vec3 P = (frame.view * vec4(texelFetch(g_position, px, 0).xyz, 1.0)).xyz;
         vec3 n = normalize(mat3(frame.view) * texelFetch(g_normal, px, 0).xyz);
         int m = SSAO_NOISE_SIZE;
-        vec3 r = vec3(SSAO_NOISE[(px.x % m) + m * (px.y % m)], 0.0);
+        vec3 r = vec3(SSAO_NOISE[(spx.x % m) + m * (spx.y % m)], 0.0);
         vec3 t = normalize(r - n * dot(r, n));
         vec3 b = cross(n, t);
         mat3 tbn = mat3(t, b, n);

@@ -160,7 +160,7 @@ static void test_keys_sorted_and_complete(void **state)
         "rsm.min_distance", "rsm.size", "rsm.seed", "rsm.points", "pcss.mode", "pcss.samples",
         "pcss.blocker_samples", "pcss.light_angle", "pcss.bias_min", "pcss.bias_slope",
         "pcss.pcf_radius", "pcss.seed", "pcss.points", "pcss.blocker_points", "ssao.enabled",
-        "ssao.kernel", "ssao.radius", "ssao.bias", "ssao.power", "ssao.noise", "ssao.seed",
+        "ssao.kernel", "ssao.radius", "ssao.bias", "ssao.power", "ssao.noise", "ssao.seed", "ssao.scale",
         "blur.size", "lighting.ambient"};
     const char *const *k = rs_variant_keys();
     int n = 0;
@@ -497,7 +497,7 @@ static void test_canonical(void **state)
     int lines = 0;
     for (const char *c = a; *c; c++)
         lines += *c == '\n';
-    assert_int_equal(lines, 28);
+    assert_int_equal(lines, 29);
     assert_int_equal(rs_variant_set_kv(&v, "rsm.samples=150", NULL), RS_OK);
     char *c = rs_variant_canonical(&v);
     assert_string_not_equal(a, c);

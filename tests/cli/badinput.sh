@@ -5,6 +5,19 @@
 # one shared shaders folder (rsm.size=128) keep it fast. The table of these
 # messages is docs/BAD_INPUT.md.
 source "$(dirname "$0")/../lib.sh"
+# Under `make asan`: assimp and libstdc++ have no frame pointers, so with the
+# fast unwinder the leaks assimp makes when it throws on a bad model show
+# only operator new, and tests/lsan.supp's Assimp::BaseImporter::ReadFile
+# entry cannot match them. The model cases (they fail before any device is
+# made) run with the slow unwinder; not the renders: the slow unwinder
+# deadlocks in libgcc when llvmpipe's JIT registers its EH frames.
+slow_unwind() {
+    if [ -n "${RSMC_ASAN:-}" ]; then
+        ASAN_OPTIONS="${ASAN_OPTIONS:-}:fast_unwind_on_malloc=0" "$@"
+    else
+        "$@"
+    fi
+}
 D=$ROOT/tests/data
 M=$D/models
 CORNELL=$ROOT/scenes/cornell-box/cornell.ini
@@ -106,29 +119,29 @@ bad run_backend 'backend dx12' r run64 --backend dx12 "$CORNELL" -o r
 
 # ---------------------------------------------------------------- run: models
 sed 's/^path = .*/path = missing.obj/' "$CORNELL" >s_missing.ini
-bad run_model_missing 'missing\.obj: cannot load' r run64 --backend gl s_missing.ini -o r
-bad run_obj_truncated 'truncated\.obj: cannot load' r run64 --backend gl "$M/truncated.obj" -o r
-bad run_obj_empty 'empty\.obj: cannot load' r run64 --backend gl "$M/empty.obj" -o r
-bad run_ply_binary_truncated 'truncated\.ply: cannot load: binary PLY: truncated' r run64 --backend gl "$M/truncated.ply" -o r
+bad run_model_missing 'missing\.obj: cannot load' r slow_unwind run64 --backend gl s_missing.ini -o r
+bad run_obj_truncated 'truncated\.obj: cannot load' r slow_unwind run64 --backend gl "$M/truncated.obj" -o r
+bad run_obj_empty 'empty\.obj: cannot load' r slow_unwind run64 --backend gl "$M/empty.obj" -o r
+bad run_ply_binary_truncated 'truncated\.ply: cannot load: binary PLY: truncated' r slow_unwind run64 --backend gl "$M/truncated.ply" -o r
 head -c 120 "$M/tetra_le.ply" >header_cut.ply
-bad run_ply_no_end_header 'header_cut\.ply: cannot load' r run64 --backend gl header_cut.ply -o r
+bad run_ply_no_end_header 'header_cut\.ply: cannot load' r slow_unwind run64 --backend gl header_cut.ply -o r
 ply_head='ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n'
 printf "${ply_head}0 0 0\n1 0 zz\n0 1 0\n3 0 1 2\n" >junk_ascii.ply
-bad run_ply_ascii_junk 'junk_ascii\.ply: cannot load' r run64 --backend gl junk_ascii.ply -o r
+bad run_ply_ascii_junk 'junk_ascii\.ply: cannot load' r slow_unwind run64 --backend gl junk_ascii.ply -o r
 printf "${ply_head}0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n" >index_ascii.ply
-bad run_ply_ascii_bad_index 'index_ascii\.ply: cannot load' r run64 --backend gl index_ascii.ply -o r
+bad run_ply_ascii_bad_index 'index_ascii\.ply: cannot load' r slow_unwind run64 --backend gl index_ascii.ply -o r
 printf "${ply_head}0 0 0\n1 0 0\n" >trunc_ascii.ply
-bad run_ply_ascii_truncated 'trunc_ascii\.ply: ' r run64 --backend gl trunc_ascii.ply -o r
+bad run_ply_ascii_truncated 'trunc_ascii\.ply: ' r slow_unwind run64 --backend gl trunc_ascii.ply -o r
 head -c 600 "$M/quad.gltf" >cut.gltf
-bad run_gltf_truncated 'cut\.gltf: cannot load' r run64 --backend gl cut.gltf -o r
+bad run_gltf_truncated 'cut\.gltf: cannot load' r slow_unwind run64 --backend gl cut.gltf -o r
 sed 's/"byteLength": *[0-9]*/"byteLength": 999999/' "$M/quad.gltf" >len.gltf
-bad run_gltf_bad_length 'len\.gltf: ' r run64 --backend gl len.gltf -o r
-bad run_no_triangles 'lines\.obj: no triangles' r run64 --backend gl "$M/lines.obj" -o r
+bad run_gltf_bad_length 'len\.gltf: ' r slow_unwind run64 --backend gl len.gltf -o r
+bad run_no_triangles 'lines\.obj: no triangles' r slow_unwind run64 --backend gl "$M/lines.obj" -o r
 printf 'v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 4 4 1\n' >degenerate_only.obj
-bad run_degenerate_only 'degenerate_only\.obj: no triangles \(all 2 degenerate\)' r run64 --backend gl degenerate_only.obj -o r
+bad run_degenerate_only 'degenerate_only\.obj: no triangles \(all 2 degenerate\)' r slow_unwind run64 --backend gl degenerate_only.obj -o r
 printf 'v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n' >nan_vertex.obj
-bad run_nan_vertex 'nan_vertex\.obj: no triangles' r run64 --backend gl nan_vertex.obj -o r
-bad run_non_utf8_name $'\xff\xfe-missing\\.obj: cannot load' r run64 --backend gl $'\xff\xfe-missing.obj' -o r
+bad run_nan_vertex 'nan_vertex\.obj: no triangles' r slow_unwind run64 --backend gl nan_vertex.obj -o r
+bad run_non_utf8_name $'\xff\xfe-missing\\.obj: cannot load' r slow_unwind run64 --backend gl $'\xff\xfe-missing.obj' -o r
 cp "$M/tetra_le.ply" $'\xff\xfe.ply'
 check_exit run_non_utf8_name_ok 0 run64 --backend gl $'\xff\xfe.ply' -o r_utf
 [ -f r_utf/lighting.exr ] && ok run_non_utf8_name_output || notok run_non_utf8_name_output
@@ -160,13 +173,18 @@ m = open(d + '/manifest.json').read()
 assert m.count(old) == 1
 open(d + '/manifest.json', 'w').write(m.replace(old, new))
 EOF
-cp -r "$SH" sh_bad
-if python3 rehash.py sh_bad spv/vk/ssao.frag.spv 0 && python3 rehash.py sh_bad spv/gl/ssao.frag.spv 0; then
-    bad run_spirv_invalid_gl_spirv "ssao.*invalid SPIR-V" r "$RSMC" run --shaders sh_bad --backend gl-spirv "$CORNELL" -W 64 -H 64 -o r
-    bad run_spirv_invalid_vk "ssao.*invalid SPIR-V" r "$RSMC" run --shaders sh_bad --backend vk "$CORNELL" -W 64 -H 64 -o r
-else
-    notok "run_spirv_invalid: cannot rehash (python3 + libxxhash.so.0)"
-fi
+# byte 0: the magic number; byte 100: an operand inside the instructions
+# (invalid SPIR-V is undefined behaviour for vkCreateShaderModule: the
+# backend must validate it first, as gl-spirv does)
+for off in 0 100; do
+    cp -r "$SH" "sh_bad$off"
+    if python3 rehash.py "sh_bad$off" spv/vk/ssao.frag.spv $off && python3 rehash.py "sh_bad$off" spv/gl/ssao.frag.spv $off; then
+        bad "run_spirv_invalid_${off}_gl_spirv" "ssao.*(invalid|malformed) SPIR-V" r "$RSMC" run --shaders "sh_bad$off" --backend gl-spirv "$CORNELL" -W 64 -H 64 -o r
+        bad "run_spirv_invalid_${off}_vk" "ssao.*(invalid|malformed) SPIR-V" r "$RSMC" run --shaders "sh_bad$off" --backend vk "$CORNELL" -W 64 -H 64 -o r
+    else
+        notok "run_spirv_invalid_$off: cannot rehash (python3 + libxxhash.so.0)"
+    fi
+done
 
 # ---------------------------------------------------------------- run: output folder, devices
 bad run_out_proc '/proc/nope: cannot create folder' /proc/nope/x run64 --backend gl "$CORNELL" -o /proc/nope/x
