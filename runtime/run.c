@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "backend.h"
 #include "cli.h"
@@ -406,6 +407,37 @@ static void print_times(const rt_manifest *m, const run_stats *st, int first_pas
 
 /* ---- the command -------------------------------------------------------------- */
 
+/* The memory a run needs, checked before anything is allocated: every
+ * attachment on the device, plus on the host every pass's float layers and
+ * the read-back buffer (all held until the EXRs are written). A size the
+ * driver accepts but the machine cannot hold is one clear error instead of
+ * the out-of-memory killer. */
+static int check_memory(const run_args *a, const rt_manifest *m, int w, int h, int rsm)
+{
+    double dev = 0, host = 0, max_px = (double)(w > rsm ? w : rsm) * (h > rsm ? h : rsm);
+    for (int i = 0; i < m->n_passes; i++) {
+        int pw, ph;
+        pass_size(&m->passes[i], w, h, rsm, &pw, &ph);
+        for (int k = 0; k < m->passes[i].n_outputs; k++) {
+            rt_format f = m->passes[i].outputs[k].format;
+            dev += (double)pw * ph * rt_format_bytes(f);
+            host += (double)pw * ph * rt_format_channels(f) * sizeof(float);
+        }
+    }
+    host += max_px * 4 * sizeof(float);
+    long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+    double avail = pages > 0 && page > 0 ? (double)pages * (double)page : 0;
+    /* software drivers keep device memory in host memory: both count */
+    if (avail > 0 && dev + host > avail) {
+        const double gib = 1024.0 * 1024.0 * 1024.0;
+        rs_error("%s: width=%d height=%d rsm.size=%d: needs %.1f GiB (attachments %.1f + read-back %.1f), "
+                 "more than the %.1f GiB of memory",
+                 a->scene, w, h, rsm, (dev + host) / gib, dev / gib, host / gib, avail / gib);
+        return RS_ERR;
+    }
+    return RS_OK;
+}
+
 int run_main(int argc, char **argv)
 {
     double t0 = rs_now();
@@ -461,6 +493,8 @@ int run_main(int argc, char **argv)
         rs_error("%s/manifest.json: rsm.size=%d: want 1..%d", a.shaders, rsm, RUN_MAX_SIZE);
         goto done;
     }
+    if (check_memory(&a, &m, w, h, rsm) != RS_OK)
+        goto done;
     int first_pass = 0;
     if (a.inputs_from) {
         /* The G-buffer passes come from RUN; rendering resumes after them. */

@@ -113,6 +113,7 @@ bad run_scene_truncated 's_trunc\.ini:3: ' r run64 --backend gl s_trunc.ini -o r
 bad run_W_0 'width=0' r "$RSMC" run --shaders "$SH" --backend gl "$CORNELL" -W 0 -H 64 -o r
 bad run_W_negative 'width=-64' r "$RSMC" run --shaders "$SH" --backend gl "$CORNELL" -W -64 -H 64 -o r
 bad run_W_99999 'width=99999' r "$RSMC" run --shaders "$SH" --backend gl "$CORNELL" -W 99999 -H 64 -o r
+bad run_memory_16384 "width=16384 height=16384 rsm.size=[0-9]+: needs [0-9.]+ GiB .*more than the" r "$RSMC" run --shaders "$SH" --backend gl "$CORNELL" -W 16384 -H 16384 -o r
 bad run_H_text '-H abc' r "$RSMC" run --shaders "$SH" --backend gl "$CORNELL" -W 64 -H abc -o r
 bad run_frames_0 '--frames 0' r run64 --backend gl "$CORNELL" --frames 0 -o r
 bad run_backend 'backend dx12' r run64 --backend dx12 "$CORNELL" -o r

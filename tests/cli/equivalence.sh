@@ -13,6 +13,7 @@
 # Every check must exit 0. One "ok"/"not ok" line per check, named
 # SCENE/VARIANT/MODE followed by what was checked. Two runs at a time.
 # Negative checks: wrong variants (and a one-pixel camera shift) must FAIL.
+# Under `make asan` (RSMC_ASAN set) a subset of the matrix runs.
 # How the default tolerances were measured: docs/EQUIVALENCE.md.
 . "$(dirname "$0")/../lib.sh"
 
@@ -33,6 +34,12 @@ declare -A VSET=(
     [ssao-half]="ssao.scale=0.5"
 )
 CORNELL_VARIANTS=(seed min no-rsm no-ssao shadow-off shadow-pcf shadow-hard w-paper w-uniform ssao-half)
+MODELS=(bunny sponza conference)
+if [ -n "${RSMC_ASAN:-}" ]; then # `make asan`: about 3x slower, a subset keeps it near 3 minutes
+    CORNELL_VARIANTS=(seed min shadow-pcf ssao-half)
+    MODELS=(bunny)
+    echo "# ASan build: Cornell variants ${CORNELL_VARIANTS[*]}, models ${MODELS[*]} only"
+fi
 BACKENDS=(gl vk gl-spirv)
 PAIRS=("gl vk" "gl gl-spirv" "vk gl-spirv")
 
@@ -118,7 +125,7 @@ for v in "${CORNELL_VARIANTS[@]}"; do
 done
 
 # the larger models: seed variant only, small images
-for s in bunny sponza conference; do
+for s in "${MODELS[@]}"; do
     ini="$ROOT/scenes/$s.ini"
     model=$(sed -n 's/^path *= *\$RSMC_SCENES\///p' "$ini")
     if [ ! -f "$RSMC_SCENES/$model" ]; then
