@@ -59,7 +59,7 @@ typedef struct rs_tol_table {
     } over[RS_TOL_MAX_OVERRIDES];
 } rs_tol_table;
 
-/* The provisional defaults of `rsmc diff` (table at the top of diff.c). */
+/* The default tolerances of `rsmc diff`, measured (docs/EQUIVALENCE.md; table at the top of diff.c). */
 void rs_tol_defaults(rs_tol_table *t);
 /* Applies an INI file: sections are kind names ([normal], [color], ...) or
  * PASS.ATTACHMENT ([lighting.color]); keys "abs" (absolute kinds), "rel"

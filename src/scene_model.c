@@ -17,7 +17,6 @@
 #include <assimp/scene.h>
 #include <dirent.h>
 #include <math.h>
-#include <meshoptimizer.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -423,34 +422,6 @@ static int vec_ok(const float v[3])
     return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
 }
 
-/* Draw ranges of at least this many indices are reordered for the
- * post-transform vertex cache (meshoptimizer, Forsyth-like; deterministic:
- * same indices in, same order out). Small ranges (the Cornell box) keep
- * the file's order. RSMC_VCACHE=0 turns it off (for measurements). */
-#define VCACHE_MIN_INDICES 3000u
-
-static void reorder_for_vertex_cache(rs_scene *s)
-{
-    const char *env = getenv("RSMC_VCACHE");
-    if (env && !strcmp(env, "0"))
-        return;
-    uint32_t *tmp = NULL;
-    size_t cap = 0;
-    for (int d = 0; d < s->n_draws; d++) {
-        const rs_draw *dr = &s->draws[d];
-        if (dr->index_count < VCACHE_MIN_INDICES)
-            continue;
-        if (dr->index_count > cap) {
-            cap = dr->index_count;
-            tmp = rs_realloc(tmp, sizeof *tmp * cap);
-        }
-        uint32_t *ix = s->indices + dr->first_index;
-        meshopt_optimizeVertexCache(tmp, ix, dr->index_count, s->n_verts);
-        memcpy(ix, tmp, sizeof *tmp * dr->index_count);
-    }
-    free(tmp);
-}
-
 int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
 {
     copy_str(s->model_path, sizeof s->model_path, o->path);
@@ -640,7 +611,6 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
     free(model_dir);
     free(hidden);
     aiReleaseImport(ai);
-    reorder_for_vertex_cache(s);
 
     for (uint32_t v = 0; v < s->n_verts; v++) {
         if (!bad_n[v])

@@ -39,7 +39,7 @@ run_common_outputs() {
     if [ -z "$missing" ]; then ok "run $be writes the SPEC run folder"; else notok "run $be writes the SPEC run folder (missing:$missing)"; fi
     local keys
     keys=$(grep -oE '^	"[a-z_]+"' "$out/run.json" | tr -d '\t"' | tr '\n' ' ')
-    local want="backend api vendor renderer version driver_name driver_info variant_key generator_version mode shaders scene width height rsm_size frames triangles vertices materials textures passes wall_ms inputs_from glsl_version "
+    local want="backend api vendor renderer version driver_name driver_info variant_key generator_version mode shaders scene width height rsm_size frames triangles vertices materials textures attachment_bytes warmup_frames passes wall_ms inputs_from glsl_version "
     if [ "$keys" = "$want" ]; then ok "run $be: run.json keys in order"; else notok "run $be: run.json keys in order (got: $keys)"; fi
     if grep -q '"width":	64' "$out/run.json" && grep -q '"height":	48' "$out/run.json" && grep -q "\"backend\":	\"$be\"" "$out/run.json"; then
         ok "run $be: run.json size and backend"; else notok "run $be: run.json size and backend"; fi
@@ -86,7 +86,9 @@ run_common_bad_inputs() {
 # run_common_sigint BE : SIGINT in the middle of a run leaves no folder
 run_common_sigint() {
     local be=$1 out=$T/sigint-$1
-    "$RSMC" run --shaders "$SH" --backend "$be" "$SCENE" -W 256 -H 256 --frames 200 -o "$out" >/dev/null 2>&1 &
+    # bash starts background jobs with SIGINT ignored; rsmc keeps an ignored
+    # SIGINT ignored (like nohup), so restore the default for this job
+    env --default-signal=INT,TERM "$RSMC" run --shaders "$SH" --backend "$be" "$SCENE" -W 256 -H 256 --frames 200 -o "$out" >/dev/null 2>&1 &
     local pid=$!
     sleep 2
     kill -INT "$pid" 2>/dev/null
