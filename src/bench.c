@@ -143,7 +143,33 @@ static double run_baseline(bench_ctx *b, const char *shaders)
             char *src = rs_sprintf("%s/glsl/%s.%s", shaders, passes[p], stages[s]);
             char *vk = rs_sprintf("%s/base-%s.%s.vk.spv", b->work, passes[p], stages[s]);
             char *gl = rs_sprintf("%s/base-%s.%s.gl.spv", b->work, passes[p], stages[s]);
-            char *a1[] = {"glslangValidator", "-V", "--target-env", "vulkan1.1", "-DRSMC_VULKAN=1", src, "-o", vk, NULL};
+            /* the Vulkan flavour of the text, as a Makefile's sed step would
+             * make it (gl_VertexID is gl_VertexIndex in Vulkan GLSL) */
+            char *vsrc = rs_sprintf("%s/base-%s.%s", b->work, passes[p], stages[s]);
+            double t_sed = rs_now();
+            char *text = rs_read_file_quiet(src, NULL);
+            if (text) {
+                rs_buf vt = {0};
+                for (const char *q = text; *q;) {
+                    const char *hit = strstr(q, "gl_VertexID");
+                    if (!hit) {
+                        rs_buf_puts(&vt, q);
+                        break;
+                    }
+                    rs_buf_append(&vt, q, (size_t)(hit - q));
+                    rs_buf_puts(&vt, "gl_VertexIndex");
+                    q = hit + strlen("gl_VertexID");
+                }
+                FILE *f = fopen(vsrc, "wb");
+                if (f) {
+                    fwrite(vt.data ? vt.data : "", 1, vt.len, f);
+                    fclose(f);
+                }
+                rs_buf_free(&vt);
+                free(text);
+            }
+            total += rs_now() - t_sed;
+            char *a1[] = {"glslangValidator", "-V", "--target-env", "vulkan1.1", vsrc, "-o", vk, NULL};
             char *a2[] = {"glslangValidator", "-G", src, "-o", gl, NULL};
             char *a3[] = {"spirv-val", "--target-env", "vulkan1.1", vk, NULL};
             char *a4[] = {"spirv-val", "--target-env", "opengl4.5", gl, NULL};
@@ -152,11 +178,14 @@ static double run_baseline(bench_ctx *b, const char *shaders)
                 double t = 0;
                 int rc = spawn_wait(b, all[k], log, &t);
                 total += t;
-                if (rc < 0) {
+                if (rc != 0) { /* a baseline that fails is no baseline */
+                    rs_warn("bench: baseline %s failed on %s (exit %d), see %s/bench.log", all[k][0], src, rc,
+                            b->work);
                     total = -1;
                     break;
                 }
             }
+            free(vsrc);
             free(src);
             free(vk);
             free(gl);
@@ -302,7 +331,7 @@ static int bench_gen(bench_ctx *b, char **shaders_out)
         cJSON_AddNumberToObject(g, "sweep16_s", s);
         cJSON_AddNumberToObject(g, "sweep16_baseline_s", mb * 16);
         rs_buf_printf(&b->md, "| rsmc gen --sweep, 16 variants (all cores) | %.3f |\n"
-                              "| baseline for 16 variants (16 x per-stage) | %.3f |\n",
+                              "| baseline for 16 variants (16 x the seed variant's per-stage time) | %.3f |\n",
                       s, mb * 16);
         rs_remove_tree(sout);
         free(sout);
@@ -333,14 +362,18 @@ static char *gen_variant(bench_ctx *b, const char *tag, const char *const *extra
 int bench_main(int argc, char **argv)
 {
     bench_ctx b = {0};
+    rs_buf devmd = {0};
+    int gen_only = 0;
     const char *dir = "build/bench";
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--quick"))
             b.quick = 1;
+        else if (!strcmp(argv[i], "--gen-only"))
+            gen_only = 1;
         else if (!strcmp(argv[i], "-o") && i + 1 < argc)
             dir = argv[++i];
         else {
-            rs_error("bench: unknown argument '%s' (want --quick, -o DIR)", argv[i]);
+            rs_error("bench: unknown argument '%s' (want --quick, --gen-only, -o DIR)", argv[i]);
             return RS_EXIT_BAD_INPUT;
         }
     }
@@ -376,6 +409,8 @@ int bench_main(int argc, char **argv)
     char *seed = NULL, *dyn = NULL;
     if (bench_gen(&b, &seed) != RS_OK)
         goto out;
+    if (gen_only)
+        goto write;
     static const char *const dyn_args[] = {"--mode", "dynamic", NULL};
     if (!(dyn = gen_variant(&b, "dynamic", dyn_args)))
         goto out;
@@ -397,14 +432,23 @@ int bench_main(int argc, char **argv)
             char tag[64];
             snprintf(tag, sizeof tag, "%s-%d", backends[be], sizes[s]);
             cJSON *r = run_once(&b, seed, backends[be], cornell, sizes[s], tag);
-            if (r && !info_done) {
-                const cJSON *rn = cJSON_GetObjectItem(r, "renderer");
-                const cJSON *di = cJSON_GetObjectItem(r, "driver_info");
-                if (cJSON_IsString(rn))
-                    cJSON_AddStringToObject(b.root, "device", rn->valuestring);
-                if (cJSON_IsString(di) && di->valuestring[0])
-                    cJSON_AddStringToObject(b.root, "driver", di->valuestring);
-                info_done = 1;
+            if (r && !(info_done & (1 << be))) {
+                /* device strings per backend, as run.json records them */
+                const char *keys[] = {"api", "renderer", "version", "driver_name", "driver_info"};
+                cJSON *dj = cJSON_CreateObject();
+                rs_buf_printf(&devmd, "Device (%s):", backends[be]);
+                for (size_t k = 0; k < RS_COUNT(keys); k++) {
+                    const cJSON *v = cJSON_GetObjectItem(r, keys[k]);
+                    if (cJSON_IsString(v) && v->valuestring[0]) {
+                        cJSON_AddStringToObject(dj, keys[k], v->valuestring);
+                        rs_buf_printf(&devmd, " %s;", v->valuestring);
+                    }
+                }
+                rs_buf_puts(&devmd, "\n\n");
+                if (!cJSON_GetObjectItem(b.root, "devices"))
+                    cJSON_AddObjectToObject(b.root, "devices");
+                cJSON_AddItemToObject(cJSON_GetObjectItem(b.root, "devices"), backends[be], dj);
+                info_done |= 1 << be;
             }
             char label[64];
             snprintf(label, sizeof label, "%s %dx%d", backends[be], sizes[s], sizes[s]);
@@ -539,10 +583,10 @@ int bench_main(int argc, char **argv)
         rs_buf_puts(&b.md, "\n");
     }
     free(cornell);
-    const cJSON *dv = cJSON_GetObjectItem(b.root, "device"), *dr = cJSON_GetObjectItem(b.root, "driver");
-    rs_buf_printf(&b.md, "Device: %s; driver: %s.\n", cJSON_IsString(dv) ? dv->valuestring : "?",
-                  cJSON_IsString(dr) ? dr->valuestring : "?");
     cJSON_AddNumberToObject(b.root, "peak_rss_kb", (double)b.peak_rss_kb);
+write:
+    if (devmd.data)
+        rs_buf_puts(&b.md, devmd.data);
     rs_buf_printf(&b.md, "Peak RSS of any child process: %.1f MiB.\n", b.peak_rss_kb / 1024.0);
 
     char *jp = rs_path_join(b.dir, "bench.json"), *mp = rs_path_join(b.dir, "bench.md");
@@ -560,6 +604,7 @@ out:
     free(dyn);
     cJSON_Delete(b.root);
     rs_buf_free(&b.md);
+    rs_buf_free(&devmd);
     if (rc == 0)
         rs_remove_tree(b.work);
     free(b.work);
