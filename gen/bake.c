@@ -47,9 +47,15 @@ static void pcg32_seed(pcg32 *g, uint64_t seed, uint64_t stream)
 }
 
 /* [0, 1) with 32 bits */
-static double u01(pcg32 *g) { return pcg32_next(g) * (1.0 / 4294967296.0); }
+static double u01(pcg32 *g)
+{
+    return pcg32_next(g) * (1.0 / 4294967296.0);
+}
 /* (0, 1] with 24 bits (exact in float) */
-static double u01_open0(pcg32 *g) { return ((pcg32_next(g) >> 8) + 1) * (1.0 / 16777216.0); }
+static double u01_open0(pcg32 *g)
+{
+    return ((pcg32_next(g) >> 8) + 1) * (1.0 / 16777216.0);
+}
 
 enum { STREAM_POISSON = 0x504f4953, STREAM_KERNEL = 0x4b45524e, STREAM_NOISE = 0x4e4f4953 };
 
@@ -101,8 +107,8 @@ void rs_pointset_weights(rs_pointset *ps, rs_weighting weighting)
     for (int i = 0; i < ps->n; i++) {
         double x = ps->xy[2 * i], y = ps->xy[2 * i + 1];
         /* all points at the centre: |xi|^2 weights are undefined, use 1/n */
-        ps->w[i] = weighting == RS_WEIGHT_PAPER && sum > 0 ? (float)((x * x + y * y) / sum)
-                                                           : (float)(1.0 / ps->n);
+        ps->w[i] =
+            weighting == RS_WEIGHT_PAPER && sum > 0 ? (float)((x * x + y * y) / sum) : (float)(1.0 / ps->n);
     }
 }
 
@@ -116,7 +122,7 @@ void rs_pointset_free(rs_pointset *ps)
 /* ---- Poisson generation ---- */
 
 typedef struct grid {
-    int g;            /* g x g cells over [-1, 1]^2 */
+    int g; /* g x g cells over [-1, 1]^2 */
     double cell;
     int *head, *next; /* linked lists of point indices per cell */
 } grid;
@@ -182,8 +188,7 @@ static void push_pair(step_acc *s, int i, int j)
 /* One relaxation step with target spacing R; returns the smallest pairwise
  * distance of P before the step (or R if no pair is closer than R). Each
  * pair of neighbouring cells is visited once (half stencil). */
-static double relax_step(double *p, double *disp, int n, double R, double step, grid *gr,
-                         pcg32 *rng)
+static double relax_step(double *p, double *disp, int n, double R, double step, grid *gr, pcg32 *rng)
 {
     static const int nb[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
     grid_build(gr, p, n);
@@ -433,8 +438,8 @@ int rs_pointset_load_csv(const char *path, rs_pointset *out)
         float fxv = (float)x, fyv = (float)y;
         double r = sqrt((double)fxv * fxv + (double)fyv * fyv);
         if (!(r <= 1.0 + 1e-6)) {
-            rs_error("%s:%d: '%s': outside the unit disk (|xi| = %.9g), want |xi| <= 1", path,
-                     lineno, shown, r);
+            rs_error("%s:%d: '%s': outside the unit disk (|xi| = %.9g), want |xi| <= 1", path, lineno, shown,
+                     r);
             rc = RS_ERR;
             break;
         }
@@ -511,14 +516,14 @@ int rs_bake_build(const rs_variant *v, rs_bake *out)
     memset(out, 0, sizeof *out);
     if (build_set(v->rsm_points, v->rsm_samples, v->rsm_seed, &out->rsm) != RS_OK ||
         build_set(v->pcss_points, v->pcss_samples, v->pcss_seed, &out->pcss) != RS_OK ||
-        build_set(v->pcss_blocker_points, v->pcss_blocker_samples, v->pcss_seed + 1000u,
-                  &out->blocker) != RS_OK) {
+        build_set(v->pcss_blocker_points, v->pcss_blocker_samples, v->pcss_seed + 1000u, &out->blocker) !=
+            RS_OK) {
         rs_bake_free(out);
         return RS_ERR;
     }
     if (v->ssao_kernel < 1 || v->ssao_kernel > 256 || v->ssao_noise < 1 || v->ssao_noise > 16) {
-        rs_error("bake: ssao.kernel=%d ssao.noise=%d: out of range, want 1..256 and 1..16",
-                 v->ssao_kernel, v->ssao_noise);
+        rs_error("bake: ssao.kernel=%d ssao.noise=%d: out of range, want 1..256 and 1..16", v->ssao_kernel,
+                 v->ssao_noise);
         rs_bake_free(out);
         return RS_ERR;
     }

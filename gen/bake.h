@@ -15,13 +15,13 @@
 /* N points in the unit disk with weights and quality figures (SPEC §4). */
 typedef struct rs_pointset {
     int n;
-    float *xy;     /* 2n: x0 y0 x1 y1 ... , |xi| <= 1 */
-    float *w;      /* n weights (rsm: per rsm.weighting; pcss sets: 1/n) */
-    double rho;    /* d_min / d_hex, boundary-corrected relative radius */
-    double d_min;  /* smallest pairwise distance */
-    double max_r;  /* max |xi| */
+    float *xy;                /* 2n: x0 y0 x1 y1 ... , |xi| <= 1 */
+    float *w;                 /* n weights (rsm: per rsm.weighting; pcss sets: 1/n) */
+    double rho;               /* d_min / d_hex, boundary-corrected relative radius */
+    double d_min;             /* smallest pairwise distance */
+    double max_r;             /* max |xi| */
     char source[RS_PATH_MAX]; /* "generated" or the CSV path */
-    uint32_t seed; /* generator seed (generated sets; 0 for CSV sets) */
+    uint32_t seed;            /* generator seed (generated sets; 0 for CSV sets) */
 } rs_pointset;
 
 /* Generates exactly N points (1..1024) in the unit disk, seeded; target

@@ -211,11 +211,12 @@ static void lit(rs_buf *b, float f)
  * values, and so the images, are the same. The GL SPIR-V is compiled from
  * its own text (target GEN_TARGET_GL_SPV), not from the GL GLSL one, so it
  * gets the globals too (docs/PERF.md: gl-spirv lighting 10x slower before). */
-static char *const_array(gen_target target, const char *type, int width, const char *name, const float *a, int n,
-                         int comps)
+static char *const_array(gen_target target, const char *type, int width, const char *name, const float *a,
+                         int n, int comps)
 {
     rs_buf b = {0};
-    rs_buf_printf(&b, "%s%s %s[%d] = %s[](", target == GEN_TARGET_GL_GLSL ? "const " : "", type, name, n, type);
+    rs_buf_printf(&b, "%s%s %s[%d] = %s[](", target == GEN_TARGET_GL_GLSL ? "const " : "", type, name, n,
+                  type);
     for (int i = 0; i < n; i++) {
         rs_buf_puts(&b, i % 4 == 0 ? "\n    " : " ");
         if (width > 1)

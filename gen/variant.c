@@ -59,10 +59,10 @@ typedef struct param {
     const char *key;
     ptype type;
     size_t off;
-    double def;                /* bool/int/float/enum index/seed */
-    double lo, hi;             /* int/float limits */
-    int lo_open, hi_open;      /* float: exclusive ends */
-    const char *const *names;  /* enum: NULL-terminated */
+    double def;               /* bool/int/float/enum index/seed */
+    double lo, hi;            /* int/float limits */
+    int lo_open, hi_open;     /* float: exclusive ends */
+    const char *const *names; /* enum: NULL-terminated */
 } param;
 
 static const char *const weighting_names[] = {"paper", "uniform", NULL};
@@ -115,12 +115,31 @@ static const char *keys[N_PARAMS + 1];
  * configuration). Keys outside that table (points files, pcf_radius) keep
  * their current values. */
 static const char *const preset_seed[] = {
-    "rsm.enabled=true", "rsm.samples=151", "rsm.radius=0.09", "rsm.intensity=1.0",
-    "rsm.weighting=paper", "rsm.min_distance=0.1", "rsm.size=1024", "rsm.seed=1",
-    "pcss.mode=pcss", "pcss.samples=33", "pcss.blocker_samples=33", "pcss.light_angle=2.0",
-    "pcss.bias_min=0.0015", "pcss.bias_slope=0.004", "pcss.seed=2", "ssao.enabled=true",
-    "ssao.kernel=48", "ssao.radius=0.5", "ssao.bias=0.025", "ssao.power=1.0",
-    "ssao.noise=4", "ssao.seed=3", "blur.size=4", "lighting.ambient=0.3", NULL,
+    "rsm.enabled=true",
+    "rsm.samples=151",
+    "rsm.radius=0.09",
+    "rsm.intensity=1.0",
+    "rsm.weighting=paper",
+    "rsm.min_distance=0.1",
+    "rsm.size=1024",
+    "rsm.seed=1",
+    "pcss.mode=pcss",
+    "pcss.samples=33",
+    "pcss.blocker_samples=33",
+    "pcss.light_angle=2.0",
+    "pcss.bias_min=0.0015",
+    "pcss.bias_slope=0.004",
+    "pcss.seed=2",
+    "ssao.enabled=true",
+    "ssao.kernel=48",
+    "ssao.radius=0.5",
+    "ssao.bias=0.025",
+    "ssao.power=1.0",
+    "ssao.noise=4",
+    "ssao.seed=3",
+    "blur.size=4",
+    "lighting.ambient=0.3",
+    NULL,
 };
 
 /* ---- table access ---- */
@@ -133,7 +152,10 @@ static const param *find_param(const char *key)
     return NULL;
 }
 
-static void *field(rs_variant *v, const param *p) { return (char *)v + p->off; }
+static void *field(rs_variant *v, const param *p)
+{
+    return (char *)v + p->off;
+}
 static const void *cfield(const rs_variant *v, const param *p)
 {
     return (const char *)v + p->off;
@@ -146,7 +168,10 @@ static int get_int(const rs_variant *v, const param *p)
     return x;
 }
 
-static void put_int(rs_variant *v, const param *p, int x) { memcpy(field(v, p), &x, sizeof x); }
+static void put_int(rs_variant *v, const param *p, int x)
+{
+    memcpy(field(v, p), &x, sizeof x);
+}
 
 /* Text of the allowed values, e.g. "1..1024", "(0, 1]", "paper|uniform". */
 /* ssao.scale takes one of a few values, not a range. */
@@ -181,8 +206,7 @@ static void range_text(const param *p, char *buf, size_t cap)
         size_t n = 0;
         buf[0] = 0;
         for (int i = 0; p->names[i]; i++)
-            n += (size_t)snprintf(buf + n, n < cap ? cap - n : 0, "%s%s", i ? "|" : "",
-                                  p->names[i]);
+            n += (size_t)snprintf(buf + n, n < cap ? cap - n : 0, "%s%s", i ? "|" : "", p->names[i]);
         break;
     }
     case T_PATH:
@@ -245,8 +269,8 @@ static void trim_copy(char *buf, size_t cap, const char *s)
     buf[n] = 0;
 }
 
-static int check_path(const param *p, const char *path, const char *value, const char *origin,
-                      char *err, size_t cap)
+static int check_path(const param *p, const char *path, const char *value, const char *origin, char *err,
+                      size_t cap)
 {
     if (strlen(path) >= RS_PATH_MAX)
         return fail(err, cap, origin, p, value, "path too long");
@@ -299,8 +323,7 @@ static int set_param(rs_variant *v, const param *p, const char *value, const cha
             char *end;
             double t = strtod(tok, &end);
             if (end != tok && *end == 0) /* a number, but NaN, inf or overflowing */
-                return fail(err, cap, origin, p, value,
-                            isnan(t) ? "not a number" : "not a finite number");
+                return fail(err, cap, origin, p, value, isnan(t) ? "not a number" : "not a finite number");
             return fail(err, cap, origin, p, value, "not a number");
         }
         float f = (float)d;
@@ -427,10 +450,10 @@ typedef struct ini_ctx {
     const char *path;
     char *dir;
     FILE *f;
-    int line;          /* line the reader returned last (1-based) */
-    int long_line;     /* first line longer than inih's buffer, or 0 */
-    int max_line;      /* longest line that fits (characters, without the newline) */
-    int err_line;      /* line of the first handler error, or 0 */
+    int line;      /* line the reader returned last (1-based) */
+    int long_line; /* first line longer than inih's buffer, or 0 */
+    int max_line;  /* longest line that fits (characters, without the newline) */
+    int err_line;  /* line of the first handler error, or 0 */
     char err[2048];
 } ini_ctx;
 
@@ -465,8 +488,7 @@ static int ini_handler_fn(void *user, const char *section, const char *name, con
     char origin[RS_PATH_MAX + 32];
     snprintf(origin, sizeof origin, "%s:%d", c->path, c->line);
     if (c->long_line == c->line) {
-        snprintf(c->err, sizeof c->err, "%s: line too long, want at most %d characters", origin,
-                 c->max_line);
+        snprintf(c->err, sizeof c->err, "%s: line too long, want at most %d characters", origin, c->max_line);
         c->err_line = c->line;
         return 1;
     }
@@ -530,8 +552,7 @@ int rs_variant_load_ini(rs_variant *v, const char *path)
     }
     if (c.long_line && (!c.err_line || c.long_line < c.err_line) &&
         (!syntax_line || c.long_line <= syntax_line)) {
-        rs_error("%s:%d: line too long, want at most %d characters", path, c.long_line,
-                 c.max_line);
+        rs_error("%s:%d: line too long, want at most %d characters", path, c.long_line, c.max_line);
         return RS_ERR;
     }
     if (syntax_line && (!c.err_line || syntax_line < c.err_line)) {

@@ -30,40 +30,40 @@ typedef enum { RS_PCSS_PCSS = 0, RS_PCSS_PCF = 1, RS_PCSS_HARD = 2, RS_PCSS_OFF 
 
 typedef struct rs_variant {
     /* rsm.* */
-    int rsm_enabled;          /* rsm.enabled, bool, true */
-    int rsm_samples;          /* rsm.samples, 151 */
-    float rsm_radius;         /* rsm.radius, 0.09 (uv units), (0, 1] */
-    float rsm_intensity;      /* rsm.intensity, 1.0, [0, 1000] */
-    rs_weighting rsm_weighting; /* rsm.weighting, paper */
-    float rsm_min_distance;   /* rsm.min_distance, 0.1, [0, 10] */
-    int rsm_size;             /* rsm.size, 1024 */
-    uint32_t rsm_seed;        /* rsm.seed, 1 */
+    int rsm_enabled;              /* rsm.enabled, bool, true */
+    int rsm_samples;              /* rsm.samples, 151 */
+    float rsm_radius;             /* rsm.radius, 0.09 (uv units), (0, 1] */
+    float rsm_intensity;          /* rsm.intensity, 1.0, [0, 1000] */
+    rs_weighting rsm_weighting;   /* rsm.weighting, paper */
+    float rsm_min_distance;       /* rsm.min_distance, 0.1, [0, 10] */
+    int rsm_size;                 /* rsm.size, 1024 */
+    uint32_t rsm_seed;            /* rsm.seed, 1 */
     char rsm_points[RS_PATH_MAX]; /* rsm.points, "" = generate; a CSV path (resolved
                                      relative to the INI file that named it) */
     /* pcss.* */
-    rs_pcss_mode pcss_mode;   /* pcss.mode, pcss */
-    int pcss_samples;         /* pcss.samples, 33 */
-    int pcss_blocker_samples; /* pcss.blocker_samples, 33 */
-    float pcss_light_angle;   /* pcss.light_angle, 2.0 degrees, [0, 90) */
-    float pcss_bias_min;      /* pcss.bias_min, 0.0015 */
-    float pcss_bias_slope;    /* pcss.bias_slope, 0.004 */
-    float pcss_pcf_radius;    /* pcss.pcf_radius, 2.0 texels (pcf mode) */
-    uint32_t pcss_seed;       /* pcss.seed, 2 (blocker set uses seed + 1000) */
+    rs_pcss_mode pcss_mode;                /* pcss.mode, pcss */
+    int pcss_samples;                      /* pcss.samples, 33 */
+    int pcss_blocker_samples;              /* pcss.blocker_samples, 33 */
+    float pcss_light_angle;                /* pcss.light_angle, 2.0 degrees, [0, 90) */
+    float pcss_bias_min;                   /* pcss.bias_min, 0.0015 */
+    float pcss_bias_slope;                 /* pcss.bias_slope, 0.004 */
+    float pcss_pcf_radius;                 /* pcss.pcf_radius, 2.0 texels (pcf mode) */
+    uint32_t pcss_seed;                    /* pcss.seed, 2 (blocker set uses seed + 1000) */
     char pcss_points[RS_PATH_MAX];         /* pcss.points */
     char pcss_blocker_points[RS_PATH_MAX]; /* pcss.blocker_points */
     /* ssao.* */
-    int ssao_enabled;         /* ssao.enabled, true */
-    int ssao_kernel;          /* ssao.kernel, 48 */
-    float ssao_radius;        /* ssao.radius, 0.5 */
-    float ssao_bias;          /* ssao.bias, 0.025 */
-    float ssao_power;         /* ssao.power, 1.0 */
-    int ssao_noise;           /* ssao.noise, 4 */
-    uint32_t ssao_seed;       /* ssao.seed, 3 */
-    float ssao_scale;         /* ssao.scale, 1.0: ssao pass at ceil(w*scale) x ceil(h*scale);
-                                 0.25, 0.5 or 1 (rs_variant_from_json: missing = 1) */
+    int ssao_enabled;   /* ssao.enabled, true */
+    int ssao_kernel;    /* ssao.kernel, 48 */
+    float ssao_radius;  /* ssao.radius, 0.5 */
+    float ssao_bias;    /* ssao.bias, 0.025 */
+    float ssao_power;   /* ssao.power, 1.0 */
+    int ssao_noise;     /* ssao.noise, 4 */
+    uint32_t ssao_seed; /* ssao.seed, 3 */
+    float ssao_scale;   /* ssao.scale, 1.0: ssao pass at ceil(w*scale) x ceil(h*scale);
+                           0.25, 0.5 or 1 (rs_variant_from_json: missing = 1) */
     /* blur.* / lighting.* */
-    int blur_size;            /* blur.size, 4 */
-    float lighting_ambient;   /* lighting.ambient, 0.3 */
+    int blur_size;          /* blur.size, 4 */
+    float lighting_ambient; /* lighting.ambient, 0.3 */
 } rs_variant;
 
 void rs_variant_defaults(rs_variant *v);

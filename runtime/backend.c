@@ -13,3 +13,18 @@ const rt_backend *rt_backend_find(const char *name)
             return all[i];
     return NULL;
 }
+
+void rt_material_ubo_fill(const rs_scene *s, int slot, rs_material_ubo *u)
+{
+    memset(u, 0, sizeof *u);
+    if (slot >= 0 && slot < s->n_mats) {
+        const rs_material *mt = &s->mats[slot];
+        memcpy(u->kd, mt->kd, sizeof mt->kd);
+        u->kd[3] = mt->texture >= 0 ? 1.0f : 0.0f;
+        memcpy(u->ks, mt->ks, sizeof mt->ks);
+        u->ks[3] = mt->ns;
+        memcpy(u->ke, mt->ke, sizeof mt->ke);
+    } else {
+        u->kd[0] = u->kd[1] = u->kd[2] = 0.8f;
+    }
+}

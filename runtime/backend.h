@@ -65,4 +65,10 @@ extern const rt_backend rt_vk_backend;      /* runtime/vk.c: lavapipe, libvulkan
 /* Backend by name, or NULL. */
 const rt_backend *rt_backend_find(const char *name);
 
+/* Fills the Material block of material slot SLOT: slots 0..n_mats-1 are the
+ * scene's materials, slot n_mats the default grey (0.8) used by draws
+ * without a valid material. Shared by every backend so all upload the same
+ * bytes. */
+void rt_material_ubo_fill(const rs_scene *s, int slot, rs_material_ubo *u);
+
 #endif

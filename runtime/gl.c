@@ -380,17 +380,7 @@ static int upload_scene(rt_device *dev)
     unsigned char *mb = rs_calloc((size_t)dev->n_mat_slots, (size_t)dev->mat_stride);
     for (int i = 0; i < dev->n_mat_slots; i++) {
         rs_material_ubo u;
-        memset(&u, 0, sizeof u);
-        if (i < s->n_mats) {
-            const rs_material *mt = &s->mats[i];
-            memcpy(u.kd, mt->kd, sizeof mt->kd);
-            u.kd[3] = mt->texture >= 0 ? 1.0f : 0.0f;
-            memcpy(u.ks, mt->ks, sizeof mt->ks);
-            u.ks[3] = mt->ns;
-            memcpy(u.ke, mt->ke, sizeof mt->ke);
-        } else {
-            u.kd[0] = u.kd[1] = u.kd[2] = 0.8f;
-        }
+        rt_material_ubo_fill(s, i, &u);
         memcpy(mb + (size_t)i * (size_t)dev->mat_stride, &u, sizeof u);
     }
     glCreateBuffers(1, &dev->mat_ubo);

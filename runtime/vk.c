@@ -694,17 +694,7 @@ static int make_scene_resources(rt_device *d)
     memset(d->mat_ubo.map, 0, (size_t)d->mat_ubo.size);
     for (int i = 0; i < d->n_mat_slots; i++) {
         rs_material_ubo u;
-        memset(&u, 0, sizeof u);
-        if (i < s->n_mats) {
-            const rs_material *mt = &s->mats[i];
-            memcpy(u.kd, mt->kd, sizeof mt->kd);
-            u.kd[3] = mt->texture >= 0 ? 1.0f : 0.0f;
-            memcpy(u.ks, mt->ks, sizeof mt->ks);
-            u.ks[3] = mt->ns;
-            memcpy(u.ke, mt->ke, sizeof mt->ke);
-        } else {
-            u.kd[0] = u.kd[1] = u.kd[2] = 0.8f;
-        }
+        rt_material_ubo_fill(s, i, &u);
         memcpy((unsigned char *)d->mat_ubo.map + (size_t)i * (size_t)d->mat_stride, &u, sizeof u);
     }
 

@@ -28,8 +28,8 @@ extern char **environ;
 
 typedef struct bench_ctx {
     char self[4096];
-    char *dir;    /* output folder */
-    char *work;   /* scratch folder inside dir */
+    char *dir;  /* output folder */
+    char *work; /* scratch folder inside dir */
     int quick;
     int frames;
     cJSON *root;
@@ -97,7 +97,10 @@ static double fit_line(const double *x, const double *y, int n, double *a, doubl
     return n && my != 0 ? sqrt(ss / n) / fabs(my) : 0;
 }
 
-static char *log_path(bench_ctx *b) { return rs_path_join(b->work, "bench.log"); }
+static char *log_path(bench_ctx *b)
+{
+    return rs_path_join(b->work, "bench.log");
+}
 
 /* gen with extra args; returns seconds or -1. */
 static double run_gen(bench_ctx *b, const char *out, const char *cache, const char *const *extra)
@@ -198,15 +201,29 @@ done:
 }
 
 /* One `rsmc run`; returns the parsed run.json (caller deletes) or NULL. */
-static cJSON *run_once(bench_ctx *b, const char *shaders, const char *backend, const char *scene,
-                       int size, const char *tag)
+static cJSON *run_once(bench_ctx *b, const char *shaders, const char *backend, const char *scene, int size,
+                       const char *tag)
 {
     char *out = rs_sprintf("%s/run-%s", b->work, tag);
     char ws[16], fr[16];
     snprintf(ws, sizeof ws, "%d", size);
     snprintf(fr, sizeof fr, "%d", b->frames);
-    char *argv[] = {b->self, "run", "--shaders", (char *)shaders, "--backend", (char *)backend,
-                    (char *)scene, "-W", ws, "-H", ws, "--frames", fr, "-o", out, NULL};
+    char *argv[] = {b->self,
+                    "run",
+                    "--shaders",
+                    (char *)shaders,
+                    "--backend",
+                    (char *)backend,
+                    (char *)scene,
+                    "-W",
+                    ws,
+                    "-H",
+                    ws,
+                    "--frames",
+                    fr,
+                    "-o",
+                    out,
+                    NULL};
     char *log = log_path(b);
     int rc = spawn_wait(b, argv, log, NULL);
     free(log);
@@ -241,8 +258,8 @@ static double frame_ms(const cJSON *run)
 {
     double t = 0;
     const cJSON *p;
-    cJSON_ArrayForEach(p, cJSON_GetObjectItem(run, "passes"))
-    t += cJSON_GetNumberValue(cJSON_GetObjectItem(p, "gpu_ms_median"));
+    cJSON_ArrayForEach(p, cJSON_GetObjectItem(run, "passes")) t +=
+        cJSON_GetNumberValue(cJSON_GetObjectItem(p, "gpu_ms_median"));
     return t;
 }
 
@@ -258,8 +275,9 @@ static void md_run_row(bench_ctx *b, const char *label, const cJSON *run)
 
 static void md_run_header(bench_ctx *b, const char *first)
 {
-    rs_buf_printf(&b->md, "| %s | rsm | gbuffer | ssao | blur | lighting | frame |\n"
-                          "|---|---:|---:|---:|---:|---:|---:|\n",
+    rs_buf_printf(&b->md,
+                  "| %s | rsm | gbuffer | ssao | blur | lighting | frame |\n"
+                  "|---|---:|---:|---:|---:|---:|---:|\n",
                   first);
 }
 
@@ -317,21 +335,25 @@ static int bench_gen(bench_ctx *b, char **shaders_out)
     cJSON_AddNumberToObject(g, "cold_s", mc);
     cJSON_AddNumberToObject(g, "cached_s", mw);
     cJSON_AddNumberToObject(g, "glslangValidator_per_stage_s", mb);
-    rs_buf_printf(&b->md, "## Generator (seed variant: 5 passes x 2 stages, GLSL + Vulkan SPIR-V + GL SPIR-V, validated)\n\n"
-                          "| what | seconds (median of %d) |\n|---|---:|\n"
-                          "| rsmc gen, cold (--no-cache) | %.3f |\n| rsmc gen, cached | %.3f |\n"
-                          "| glslangValidator once per stage and target + spirv-val (baseline) | %.3f |\n",
-                  reps, mc, mw, mb);
+    rs_buf_printf(
+        &b->md,
+        "## Generator (seed variant: 5 passes x 2 stages, GLSL + Vulkan SPIR-V + GL SPIR-V, validated)\n\n"
+        "| what | seconds (median of %d) |\n|---|---:|\n"
+        "| rsmc gen, cold (--no-cache) | %.3f |\n| rsmc gen, cached | %.3f |\n"
+        "| glslangValidator once per stage and target + spirv-val (baseline) | %.3f |\n",
+        reps, mc, mw, mb);
     if (!b->quick) {
-        const char *sw[] = {"--sweep", "rsm.samples=16,64,151,400", "--sweep", "ssao.kernel=8,16,48,128", NULL};
+        const char *sw[] = {"--sweep", "rsm.samples=16,64,151,400", "--sweep", "ssao.kernel=8,16,48,128",
+                            NULL};
         char *sout = rs_path_join(b->work, "sweep");
         double s = run_gen(b, sout, NULL, sw);
         /* baseline for the sweep: 16 variants x per-stage compiles, timed
          * on the seed variant and scaled (the same 10 stages per variant). */
         cJSON_AddNumberToObject(g, "sweep16_s", s);
         cJSON_AddNumberToObject(g, "sweep16_baseline_s", mb * 16);
-        rs_buf_printf(&b->md, "| rsmc gen --sweep, 16 variants (all cores) | %.3f |\n"
-                              "| baseline for 16 variants (16 x the seed variant's per-stage time) | %.3f |\n",
+        rs_buf_printf(&b->md,
+                      "| rsmc gen --sweep, 16 variants (all cores) | %.3f |\n"
+                      "| baseline for 16 variants (16 x the seed variant's per-stage time) | %.3f |\n",
                       s, mb * 16);
         rs_remove_tree(sout);
         free(sout);
@@ -401,8 +423,9 @@ int bench_main(int argc, char **argv)
     cJSON_AddNumberToObject(b.root, "cores", (double)sysconf(_SC_NPROCESSORS_ONLN));
     cJSON_AddBoolToObject(b.root, "quick", b.quick);
     cJSON_AddNumberToObject(b.root, "frames_per_run", b.frames);
-    rs_buf_printf(&b.md, "# rsmc bench%s\n\nMachine: %ld cores. Every per-pass figure is the median of %d frames "
-                         "after one warm-up frame (GPU timer queries / timestamps), in milliseconds.\n\n",
+    rs_buf_printf(&b.md,
+                  "# rsmc bench%s\n\nMachine: %ld cores. Every per-pass figure is the median of %d frames "
+                  "after one warm-up frame (GPU timer queries / timestamps), in milliseconds.\n\n",
                   b.quick ? " --quick" : "", sysconf(_SC_NPROCESSORS_ONLN), b.frames);
 
     int rc = RS_EXIT_BAD_INPUT;
@@ -468,7 +491,7 @@ int bench_main(int argc, char **argv)
             cJSON_AddNumberToObject(f, "a", a);
             cJSON_AddNumberToObject(f, "b_per_megapixel", k * 1e6);
             cJSON_AddNumberToObject(f, "relative_rms_residual", res);
-            cJSON_AddItemToArray(cJSON_AddArrayToObject(b.root, "fit_pixels") , f);
+            cJSON_AddItemToArray(cJSON_AddArrayToObject(b.root, "fit_pixels"), f);
             rs_buf_printf(&b.md, "| fit %s: %.2f ms + %.2f ms/Mpixel (residual %.1f%%) | | | | | | |\n",
                           backends[be], a, k * 1e6, res * 100);
         }
@@ -508,12 +531,16 @@ int bench_main(int argc, char **argv)
 
     if (!b.quick) {
         /* 3. samples */
-        rs_buf_puts(&b.md, "## Cost vs rsm.samples (lighting pass) and ssao.kernel (ssao pass), 512x512, gl and vk\n\n"
-                           "| parameter | value | gl ms | vk ms |\n|---|---:|---:|---:|\n");
+        rs_buf_puts(
+            &b.md,
+            "## Cost vs rsm.samples (lighting pass) and ssao.kernel (ssao pass), 512x512, gl and vk\n\n"
+            "| parameter | value | gl ms | vk ms |\n|---|---:|---:|---:|\n");
         static const char *const rs_vals[] = {"16", "64", "151", "400"};
         static const char *const sk_vals[] = {"8", "16", "48", "128"};
-        struct { const char *key, *pass; const char *const *vals; } sweeps[] = {
-            {"rsm.samples", "lighting", rs_vals}, {"ssao.kernel", "ssao", sk_vals}};
+        struct {
+            const char *key, *pass;
+            const char *const *vals;
+        } sweeps[] = {{"rsm.samples", "lighting", rs_vals}, {"ssao.kernel", "ssao", sk_vals}};
         cJSON *sj = cJSON_AddArrayToObject(b.root, "samples");
         for (size_t sw = 0; sw < RS_COUNT(sweeps); sw++) {
             double xs[2][4], ys[2][4];
@@ -534,7 +561,8 @@ int bench_main(int argc, char **argv)
                     cJSON_Delete(r);
                 }
                 free(sh);
-                rs_buf_printf(&b.md, "| %s | %s | %.2f | %.2f |\n", sweeps[sw].key, sweeps[sw].vals[v], m[0], m[1]);
+                rs_buf_printf(&b.md, "| %s | %s | %.2f | %.2f |\n", sweeps[sw].key, sweeps[sw].vals[v], m[0],
+                              m[1]);
                 cJSON *e = cJSON_CreateObject();
                 cJSON_AddStringToObject(e, "key", sweeps[sw].key);
                 cJSON_AddNumberToObject(e, "value", atof(sweeps[sw].vals[v]));
@@ -553,7 +581,8 @@ int bench_main(int argc, char **argv)
         /* 4. triangles */
         rs_buf_puts(&b.md, "## Cost vs triangles (512x512, seed variant)\n\n");
         md_run_header(&b, "scene, backend");
-        static const char *scenes[] = {"cornell-box/cornell.ini", "bunny.ini", "bunny-144k.ini", "conference.ini"};
+        static const char *scenes[] = {"cornell-box/cornell.ini", "bunny.ini", "bunny-144k.ini",
+                                       "conference.ini"};
         for (size_t be = 0; be < 2; be++) {
             double tx[4], ty[4];
             int nt = 0;
@@ -576,8 +605,10 @@ int bench_main(int argc, char **argv)
             }
             if (nt >= 2) {
                 double a, k, res = fit_line(tx, ty, nt, &a, &k);
-                rs_buf_printf(&b.md, "| fit %s (rsm+gbuffer): %.2f ms + %.3f ms/100K tris (residual %.1f%%) | | | | | | |\n",
-                              backends[be], a, k * 1e5, res * 100);
+                rs_buf_printf(
+                    &b.md,
+                    "| fit %s (rsm+gbuffer): %.2f ms + %.3f ms/100K tris (residual %.1f%%) | | | | | | |\n",
+                    backends[be], a, k * 1e5, res * 100);
             }
         }
         rs_buf_puts(&b.md, "\n");
@@ -591,7 +622,8 @@ write:
 
     char *jp = rs_path_join(b.dir, "bench.json"), *mp = rs_path_join(b.dir, "bench.md");
     char *txt = cJSON_Print(b.root);
-    rc = rs_write_file_atomic(jp, txt, strlen(txt)) == RS_OK && rs_write_file_atomic(mp, b.md.data, b.md.len) == RS_OK
+    rc = rs_write_file_atomic(jp, txt, strlen(txt)) == RS_OK &&
+                 rs_write_file_atomic(mp, b.md.data, b.md.len) == RS_OK
              ? 0
              : RS_EXIT_BAD_INPUT;
     free(txt);

@@ -89,15 +89,7 @@ uint8_t rs_srgb8(float x)
     return to8((float)v);
 }
 
-typedef enum {
-    PV_COLOR,
-    PV_CLAMP_SRGB,
-    PV_POSITION,
-    PV_NORMAL,
-    PV_DEPTH,
-    PV_GREY,
-    PV_LIGHTPOS
-} pv_kind;
+typedef enum { PV_COLOR, PV_CLAMP_SRGB, PV_POSITION, PV_NORMAL, PV_DEPTH, PV_GREY, PV_LIGHTPOS } pv_kind;
 
 static pv_kind kind_of(const char *s)
 {
@@ -105,9 +97,9 @@ static pv_kind kind_of(const char *s)
         const char *key;
         pv_kind kind;
     } table[] = {
-        {"lightpos", PV_LIGHTPOS}, {"position", PV_POSITION}, {"normal", PV_NORMAL},
-        {"depth", PV_DEPTH},       {"albedo", PV_CLAMP_SRGB}, {"flux", PV_CLAMP_SRGB},
-        {"emissive", PV_CLAMP_SRGB}, {"color", PV_COLOR},     {"ao", PV_GREY},
+        {"lightpos", PV_LIGHTPOS},   {"position", PV_POSITION}, {"normal", PV_NORMAL},
+        {"depth", PV_DEPTH},         {"albedo", PV_CLAMP_SRGB}, {"flux", PV_CLAMP_SRGB},
+        {"emissive", PV_CLAMP_SRGB}, {"color", PV_COLOR},       {"ao", PV_GREY},
     };
     for (size_t i = 0; i < RS_COUNT(table); i++)
         if (strstr(s, table[i].key))
@@ -124,7 +116,10 @@ static void pixel_rgb(const rs_layer *l, size_t i, float v[3])
     v[2] = l->channels >= 3 ? p[2] : (l->channels == 1 ? p[0] : 0.0f);
 }
 
-static int any_nan(const float v[3]) { return isnan(v[0]) || isnan(v[1]) || isnan(v[2]); }
+static int any_nan(const float v[3])
+{
+    return isnan(v[0]) || isnan(v[1]) || isnan(v[2]);
+}
 
 static int all_zero(const float *p, int n)
 {
@@ -254,8 +249,7 @@ void rs_preview(const rs_layer *l, const char *kind, uint8_t *out)
 
 void rs_heatmap(const float *err, int w, int h, float scale, uint8_t *rgb_out)
 {
-    static const uint8_t ramp[5][3] = {
-        {0, 0, 0}, {0, 0, 255}, {255, 0, 0}, {255, 255, 0}, {255, 255, 255}};
+    static const uint8_t ramp[5][3] = {{0, 0, 0}, {0, 0, 255}, {255, 0, 0}, {255, 255, 0}, {255, 255, 255}};
     size_t n = (size_t)w * (size_t)h;
     for (size_t i = 0; i < n; i++) {
         uint8_t *o = rgb_out + 3 * i;
@@ -293,25 +287,20 @@ static const struct {
     char c;
     uint8_t rows[7];
 } FONT[] = {
-    {'A', {0x0e, 0x11, 0x11, 0x1f, 0x11, 0x11, 0x11}},
-    {'D', {0x1e, 0x11, 0x11, 0x11, 0x11, 0x11, 0x1e}},
-    {'E', {0x1f, 0x10, 0x10, 0x1e, 0x10, 0x10, 0x1f}},
-    {'F', {0x1f, 0x10, 0x10, 0x1e, 0x10, 0x10, 0x10}},
-    {'H', {0x11, 0x11, 0x11, 0x1f, 0x11, 0x11, 0x11}},
-    {'I', {0x0e, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0e}},
-    {'L', {0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1f}},
-    {'M', {0x11, 0x1b, 0x15, 0x15, 0x11, 0x11, 0x11}},
-    {'N', {0x11, 0x19, 0x15, 0x13, 0x11, 0x11, 0x11}},
-    {'O', {0x0e, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e}},
-    {'P', {0x1e, 0x11, 0x11, 0x1e, 0x10, 0x10, 0x10}},
-    {'R', {0x1e, 0x11, 0x11, 0x1e, 0x14, 0x12, 0x11}},
-    {'S', {0x0f, 0x10, 0x10, 0x0e, 0x01, 0x01, 0x1e}},
-    {'T', {0x1f, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04}},
-    {'U', {0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e}},
-    {'X', {0x11, 0x11, 0x0a, 0x04, 0x0a, 0x11, 0x11}},
+    {'A', {0x0e, 0x11, 0x11, 0x1f, 0x11, 0x11, 0x11}}, {'D', {0x1e, 0x11, 0x11, 0x11, 0x11, 0x11, 0x1e}},
+    {'E', {0x1f, 0x10, 0x10, 0x1e, 0x10, 0x10, 0x1f}}, {'F', {0x1f, 0x10, 0x10, 0x1e, 0x10, 0x10, 0x10}},
+    {'H', {0x11, 0x11, 0x11, 0x1f, 0x11, 0x11, 0x11}}, {'I', {0x0e, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0e}},
+    {'L', {0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1f}}, {'M', {0x11, 0x1b, 0x15, 0x15, 0x11, 0x11, 0x11}},
+    {'N', {0x11, 0x19, 0x15, 0x13, 0x11, 0x11, 0x11}}, {'O', {0x0e, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e}},
+    {'P', {0x1e, 0x11, 0x11, 0x1e, 0x10, 0x10, 0x10}}, {'R', {0x1e, 0x11, 0x11, 0x1e, 0x14, 0x12, 0x11}},
+    {'S', {0x0f, 0x10, 0x10, 0x0e, 0x01, 0x01, 0x1e}}, {'T', {0x1f, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04}},
+    {'U', {0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0e}}, {'X', {0x11, 0x11, 0x0a, 0x04, 0x0a, 0x11, 0x11}},
 };
 
-static int font_scale(int panel) { return panel >= 160 ? 2 : 1; }
+static int font_scale(int panel)
+{
+    return panel >= 160 ? 2 : 1;
+}
 
 void rs_overview_size(int panel, int *w, int *h)
 {
@@ -404,8 +393,8 @@ static void draw_panel(sheet *s, int x0, int y0, int panel, const rs_layer *l, c
 }
 
 int rs_overview_write(const char *path, const rs_layer *rsm_depth, const rs_layer *rsm_pos,
-                      const rs_layer *rsm_normal, const rs_layer *rsm_flux,
-                      const rs_layer *final_color, int panel)
+                      const rs_layer *rsm_normal, const rs_layer *rsm_flux, const rs_layer *final_color,
+                      int panel)
 {
     if (panel < 8 || panel > 4096) {
         rs_error("%s: cannot write: overview panel=%d, want 8..4096", path, panel);
@@ -413,8 +402,7 @@ int rs_overview_write(const char *path, const rs_layer *rsm_depth, const rs_laye
     }
     const rs_layer *layers[5] = {rsm_depth, rsm_pos, rsm_normal, rsm_flux, final_color};
     static const char *kinds[5] = {"depth", "position", "normal", "flux", "color"};
-    static const char *labels[5] = {"RSM DEPTH", "RSM POSITION", "RSM NORMAL", "RSM FLUX",
-                                    "FINAL"};
+    static const char *labels[5] = {"RSM DEPTH", "RSM POSITION", "RSM NORMAL", "RSM FLUX", "FINAL"};
     sheet s;
     rs_overview_size(panel, &s.w, &s.h);
     s.px = rs_malloc((size_t)s.w * (size_t)s.h * 3);

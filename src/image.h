@@ -12,11 +12,11 @@
 #include <stdint.h>
 
 typedef struct rs_layer {
-    char name[64];       /* attachment name, e.g. "position" */
-    int channels;        /* 1..4 */
-    char chan[4][4];     /* channel suffixes: "R","G","B","A" or "Z" or "Y" */
+    char name[64];   /* attachment name, e.g. "position" */
+    int channels;    /* 1..4 */
+    char chan[4][4]; /* channel suffixes: "R","G","B","A" or "Z" or "Y" */
     int w, h;
-    float *data;         /* w * h * channels, owned */
+    float *data; /* w * h * channels, owned */
 } rs_layer;
 
 /* Allocates data (zeroed) and names channels by count/kind:
@@ -81,8 +81,8 @@ void rs_preview(const rs_layer *l, const char *kind, uint8_t *out);
 #define RS_OVERVIEW_GUTTER 4
 void rs_overview_size(int panel, int *w, int *h);
 int rs_overview_write(const char *path, const rs_layer *rsm_depth, const rs_layer *rsm_pos,
-                      const rs_layer *rsm_normal, const rs_layer *rsm_flux,
-                      const rs_layer *final_color, int panel);
+                      const rs_layer *rsm_normal, const rs_layer *rsm_flux, const rs_layer *final_color,
+                      int panel);
 
 /* Heat map of per-pixel errors (w*h floats, row order kept) to 8-bit RGB:
  * t = err / scale clamped to [0,1] along black -> blue -> red -> yellow ->

@@ -32,8 +32,7 @@ static void io_error_handler(exr_const_context_t ctxt, exr_result_t code, const 
     exr_io *io = ud;
     if (io->msg[0])
         return;
-    snprintf(io->msg, sizeof io->msg, "%s",
-             msg && msg[0] ? msg : exr_get_default_error_message(code));
+    snprintf(io->msg, sizeof io->msg, "%s", msg && msg[0] ? msg : exr_get_default_error_message(code));
 }
 
 /* The message for a failed call RV: the handler's text, else the code's. */
@@ -42,8 +41,8 @@ static const char *io_message(const exr_io *io, exr_result_t rv)
     return io->msg[0] ? io->msg : exr_get_default_error_message(rv);
 }
 
-static int64_t io_write(exr_const_context_t ctxt, void *ud, const void *buf, uint64_t sz,
-                        uint64_t offset, exr_stream_error_func_ptr_t error_cb)
+static int64_t io_write(exr_const_context_t ctxt, void *ud, const void *buf, uint64_t sz, uint64_t offset,
+                        exr_stream_error_func_ptr_t error_cb)
 {
     exr_io *io = ud;
     if (offset + sz > (uint64_t)1 << 40)
@@ -64,8 +63,8 @@ static int64_t io_write(exr_const_context_t ctxt, void *ud, const void *buf, uin
     return (int64_t)sz;
 }
 
-static int64_t io_read(exr_const_context_t ctxt, void *ud, void *buf, uint64_t sz,
-                       uint64_t offset, exr_stream_error_func_ptr_t error_cb)
+static int64_t io_read(exr_const_context_t ctxt, void *ud, void *buf, uint64_t sz, uint64_t offset,
+                       exr_stream_error_func_ptr_t error_cb)
 {
     exr_io *io = ud;
     if (offset >= io->len)
@@ -111,24 +110,22 @@ static int check_layers(const char *path, const rs_layer *layers, int n)
     for (int i = 0; i < n; i++) {
         const rs_layer *l = &layers[i];
         if (l->w < 1 || l->h < 1 || l->w > EXR_MAX_DIM || l->h > EXR_MAX_DIM || !l->data) {
-            rs_error("%s: cannot write: layer '%s': size %dx%d, want 1..%d", path, l->name, l->w,
-                     l->h, EXR_MAX_DIM);
+            rs_error("%s: cannot write: layer '%s': size %dx%d, want 1..%d", path, l->name, l->w, l->h,
+                     EXR_MAX_DIM);
             return RS_ERR;
         }
         if (l->w != layers[0].w || l->h != layers[0].h) {
-            rs_error("%s: cannot write: layer '%s': size %dx%d differs from '%s' %dx%d", path,
-                     l->name, l->w, l->h, layers[0].name, layers[0].w, layers[0].h);
+            rs_error("%s: cannot write: layer '%s': size %dx%d differs from '%s' %dx%d", path, l->name, l->w,
+                     l->h, layers[0].name, layers[0].w, layers[0].h);
             return RS_ERR;
         }
         if (l->channels < 1 || l->channels > 4) {
-            rs_error("%s: cannot write: layer '%s': channels=%d, want 1..4", path, l->name,
-                     l->channels);
+            rs_error("%s: cannot write: layer '%s': channels=%d, want 1..4", path, l->name, l->channels);
             return RS_ERR;
         }
         for (int c = 0; c < l->channels; c++)
             if (!l->chan[c][0] || memchr(l->chan[c], 0, sizeof l->chan[c]) == NULL) {
-                rs_error("%s: cannot write: layer '%s': channel %d has no name", path, l->name,
-                         c);
+                rs_error("%s: cannot write: layer '%s': channel %d has no name", path, l->name, c);
                 return RS_ERR;
             }
         if (!memchr(l->name, 0, sizeof l->name)) {
@@ -140,8 +137,8 @@ static int check_layers(const char *path, const rs_layer *layers, int n)
 }
 
 /* Fills the channel pointers of ENC for the chunk starting at row Y0. */
-static int bind_encode(exr_encode_pipeline_t *enc, const rs_layer *layers, const out_chan *ch,
-                       int nch, int y0)
+static int bind_encode(exr_encode_pipeline_t *enc, const rs_layer *layers, const out_chan *ch, int nch,
+                       int y0)
 {
     for (int i = 0; i < enc->channel_count; i++) {
         exr_coding_channel_info_t *ci = &enc->channels[i];
@@ -159,8 +156,8 @@ static int bind_encode(exr_encode_pipeline_t *enc, const rs_layer *layers, const
     return RS_OK;
 }
 
-static exr_result_t encode_all(exr_context_t ctxt, int part, const rs_layer *layers,
-                               const out_chan *ch, int nch, int *bind_failed)
+static exr_result_t encode_all(exr_context_t ctxt, int part, const rs_layer *layers, const out_chan *ch,
+                               int nch, int *bind_failed)
 {
     int h = layers[0].h, lines = 0;
     exr_result_t rv = exr_get_scanlines_per_chunk(ctxt, part, &lines);
@@ -208,8 +205,8 @@ int rs_exr_write(const char *path, const rs_layer *layers, int n)
         for (int c = 0; c < layers[i].channels; c++, k++) {
             /* a layer named "" gets bare channel names ("R"), which is how
              * plain RGBA files name theirs and how the reader groups them */
-            snprintf(ch[k].name, sizeof ch[k].name, "%s%s%s", layers[i].name,
-                     layers[i].name[0] ? "." : "", layers[i].chan[c]);
+            snprintf(ch[k].name, sizeof ch[k].name, "%s%s%s", layers[i].name, layers[i].name[0] ? "." : "",
+                     layers[i].chan[c]);
             ch[k].layer = i;
             ch[k].comp = c;
             if (strlen(ch[k].name) > 31)
@@ -237,13 +234,11 @@ int rs_exr_write(const char *path, const rs_layer *layers, int n)
     if (rv == EXR_ERR_SUCCESS)
         rv = exr_add_part(ctxt, NULL, EXR_STORAGE_SCANLINE, &part);
     if (rv == EXR_ERR_SUCCESS)
-        rv = exr_initialize_required_attr_simple(ctxt, part, layers[0].w, layers[0].h,
-                                                 EXR_COMPRESSION_ZIP);
+        rv = exr_initialize_required_attr_simple(ctxt, part, layers[0].w, layers[0].h, EXR_COMPRESSION_ZIP);
     if (rv == EXR_ERR_SUCCESS)
         rv = exr_set_lineorder(ctxt, part, EXR_LINEORDER_INCREASING_Y);
     for (k = 0; k < nch && rv == EXR_ERR_SUCCESS; k++)
-        rv = exr_add_channel(ctxt, part, ch[k].name, EXR_PIXEL_FLOAT,
-                             EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
+        rv = exr_add_channel(ctxt, part, ch[k].name, EXR_PIXEL_FLOAT, EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
     if (rv == EXR_ERR_SUCCESS)
         rv = exr_write_header(ctxt);
     if (rv == EXR_ERR_SUCCESS)
@@ -286,8 +281,8 @@ typedef struct in_chan {
 } in_chan;
 
 /* Groups the file's channels into layers. Returns RS_OK or prints. */
-static int group_channels(const char *path, const exr_attr_chlist_t *cl, int w, int h,
-                          rs_layer **out_layers, int *out_n, in_chan *map)
+static int group_channels(const char *path, const exr_attr_chlist_t *cl, int w, int h, rs_layer **out_layers,
+                          int *out_n, in_chan *map)
 {
     int nl = 0;
     rs_layer *ls = rs_calloc((size_t)cl->num_channels, sizeof *ls);
@@ -408,8 +403,8 @@ static exr_result_t unpack_chunk(exr_decode_pipeline_t *dec)
                     if (bpe == 2) {
                         v = rs_half_to_float((uint16_t)(src[0] | src[1] << 8));
                     } else {
-                        uint32_t u = (uint32_t)src[0] | (uint32_t)src[1] << 8 |
-                                     (uint32_t)src[2] << 16 | (uint32_t)src[3] << 24;
+                        uint32_t u = (uint32_t)src[0] | (uint32_t)src[1] << 8 | (uint32_t)src[2] << 16 |
+                                     (uint32_t)src[3] << 24;
                         if (ci->data_type == EXR_PIXEL_UINT)
                             v = (float)u;
                         else

@@ -54,7 +54,10 @@ static void job_write(png_structp png, png_bytep buf, png_size_t n)
     job->len += n;
 }
 
-static void job_flush(png_structp png) { (void)png; }
+static void job_flush(png_structp png)
+{
+    (void)png;
+}
 
 static void job_read(png_structp png, png_bytep buf, png_size_t n)
 {
@@ -82,8 +85,8 @@ static int encode_png(png_job *job)
     }
     png_set_write_fn(png, job, job_write, job_flush);
     png_set_IHDR(png, info, (png_uint_32)job->w, (png_uint_32)job->h, 8,
-                 job->comps == 4 ? PNG_COLOR_TYPE_RGB_ALPHA : PNG_COLOR_TYPE_RGB,
-                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+                 job->comps == 4 ? PNG_COLOR_TYPE_RGB_ALPHA : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_sRGB(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
     png_write_info(png, info);
     size_t stride = (size_t)job->w * (size_t)job->comps;
@@ -97,8 +100,7 @@ static int encode_png(png_job *job)
 int rs_png_write(const char *path, int w, int h, int comps, const uint8_t *pixels)
 {
     if (w < 1 || h < 1 || w > 65535 || h > 65535 || (comps != 3 && comps != 4) || !pixels) {
-        rs_error("%s: cannot write: PNG size %dx%d comps=%d, want 1..65535 and 3 or 4", path, w,
-                 h, comps);
+        rs_error("%s: cannot write: PNG size %dx%d comps=%d, want 1..65535 and 3 or 4", path, w, h, comps);
         return RS_ERR;
     }
     png_job job = {0};

@@ -8,7 +8,8 @@
 static void usage(FILE *f)
 {
     fputs("usage: rsmc gen   [VARIANT.ini] [--preset seed] [--set key=value]... [--mode baked|dynamic]\n"
-          "                  [--glsl 450|410] [-O] [--cache DIR | --no-cache] [--sweep key=v1,v2,...]... -o DIR\n"
+          "                  [--glsl 450|410] [-O] [--cache DIR | --no-cache] [--sweep key=v1,v2,...]... -o "
+          "DIR\n"
           "       rsmc gen   --poisson N [--seed S]\n"
           "       rsmc run   --shaders DIR --backend gl|vk|gl-spirv SCENE.ini|MODEL [-W w -H h]\n"
           "                  [--frames N] [--validate] [--inputs-from RUN] -o DIR\n"

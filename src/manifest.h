@@ -27,9 +27,9 @@ typedef enum {
 /* "rgba32f" "rgba16f" "r32f" "r16f" "d32f" */
 const char *rt_format_name(rt_format f);
 int rt_format_from_name(const char *s, rt_format *out);
-int rt_format_channels(rt_format f);   /* 4 or 1 */
+int rt_format_channels(rt_format f); /* 4 or 1 */
 int rt_format_is_depth(rt_format f);
-int rt_format_bytes(rt_format f);      /* bytes per texel */
+int rt_format_bytes(rt_format f); /* bytes per texel */
 
 typedef enum { RT_DRAW_SCENE_LIGHT = 0, RT_DRAW_SCENE_CAMERA, RT_DRAW_FULLSCREEN } rt_draw_kind;
 /* "screen", "rsm", "screen_half" (ceil(w/2) x ceil(h/2)), "screen_quarter"
@@ -37,33 +37,33 @@ typedef enum { RT_DRAW_SCENE_LIGHT = 0, RT_DRAW_SCENE_CAMERA, RT_DRAW_FULLSCREEN
 typedef enum { RT_SIZE_SCREEN = 0, RT_SIZE_RSM, RT_SIZE_SCREEN_HALF, RT_SIZE_SCREEN_QUARTER } rt_size_kind;
 
 typedef struct rt_attachment_desc {
-    char name[32];   /* "position" ... ; depth attachments are named "depth" */
+    char name[32]; /* "position" ... ; depth attachments are named "depth" */
     rt_format format;
-    float clear[4];  /* colour clear value, or clear[0] = depth clear */
+    float clear[4]; /* colour clear value, or clear[0] = depth clear */
 } rt_attachment_desc;
 
 typedef struct rt_input_desc {
-    int binding;     /* >= RS_BINDING_FIRST_INPUT */
-    int pass;        /* index of an earlier pass */
-    int attachment;  /* index into that pass's outputs */
-    char sampler[64];/* GLSL sampler name (for GLSL 4.10 without binding qualifiers) */
+    int binding;      /* >= RS_BINDING_FIRST_INPUT */
+    int pass;         /* index of an earlier pass */
+    int attachment;   /* index into that pass's outputs */
+    char sampler[64]; /* GLSL sampler name (for GLSL 4.10 without binding qualifiers) */
 } rt_input_desc;
 
 typedef struct rt_stage_code {
-    char *glsl;          /* GLSL 4.50 core source, NUL-terminated */
-    uint32_t *spv_vk;    /* SPIR-V for Vulkan 1.1 */
+    char *glsl;       /* GLSL 4.50 core source, NUL-terminated */
+    uint32_t *spv_vk; /* SPIR-V for Vulkan 1.1 */
     size_t spv_vk_words;
-    uint32_t *spv_gl;    /* SPIR-V for OpenGL (GL_ARB_gl_spirv) */
+    uint32_t *spv_gl; /* SPIR-V for OpenGL (GL_ARB_gl_spirv) */
     size_t spv_gl_words;
-    char *glsl410;       /* GLSL 4.10 core without binding qualifiers (gen --glsl 410), else NULL */
+    char *glsl410; /* GLSL 4.10 core without binding qualifiers (gen --glsl 410), else NULL */
 } rt_stage_code;
 
 typedef struct rt_pass_desc {
-    char name[32];       /* "rsm" "gbuffer" "ssao" "blur" "lighting" */
+    char name[32]; /* "rsm" "gbuffer" "ssao" "blur" "lighting" */
     rt_draw_kind draw;
     rt_size_kind size;
-    int uses_material;   /* bindings 1 and 2 (scene passes) */
-    int uses_params;     /* binding 3 (dynamic mode) */
+    int uses_material; /* bindings 1 and 2 (scene passes) */
+    int uses_params;   /* binding 3 (dynamic mode) */
     int n_outputs;
     rt_attachment_desc outputs[RT_MAX_ATTACHMENTS]; /* colour first, depth (if any) last */
     int n_inputs;
@@ -74,13 +74,13 @@ typedef struct rt_pass_desc {
 typedef struct rt_manifest {
     char dir[1024];
     char generator_version[32];
-    char variant_key[32];       /* 16 hex digits */
-    int dynamic;                /* --mode dynamic */
-    rs_variant params;          /* every resolved parameter */
-    rs_bake sets;               /* the baked constants (for the CPU reference) */
+    char variant_key[32]; /* 16 hex digits */
+    int dynamic;          /* --mode dynamic */
+    rs_variant params;    /* every resolved parameter */
+    rs_bake sets;         /* the baked constants (for the CPU reference) */
     int n_passes;
     rt_pass_desc passes[RT_MAX_PASSES];
-    void *params_blob;          /* dynamic mode: bytes of the Params buffer (binding 3); else NULL */
+    void *params_blob; /* dynamic mode: bytes of the Params buffer (binding 3); else NULL */
     size_t params_blob_size;
 } rt_manifest;
 

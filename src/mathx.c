@@ -58,7 +58,7 @@ void rs_mat4_mul_vec4(const float m[16], const float v[4], float out[4])
 
 void rs_mat4_look_at(const float eye[3], const float target[3], const float up[3], float out[16])
 {
-    float f[3] = { target[0] - eye[0], target[1] - eye[1], target[2] - eye[2] };
+    float f[3] = {target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]};
     rs_vec3_normalize(f);
     float s[3];
     rs_vec3_cross(f, up, s);

@@ -116,8 +116,8 @@ void rs_ref_frame_fill(const rs_scene *s, const rs_variant *v, int w, int h, rs_
  * reads the G-buffer texel (DIV x, DIV y) (the lower-left texel of its
  * DIV x DIV block; always inside the screen since the pass is
  * ceil(w/DIV) wide) and indexes the noise by its own pixel (x, y). */
-static float ssao_pixel_div(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
-                            int x, int y, int div)
+static float ssao_pixel_div(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
+                            const rs_bake *b, int x, int y, int div)
 {
     const int w = in->w, h = in->h;
     const long i = (long)(y * div) * w + x * div;
@@ -174,8 +174,8 @@ void rs_ref_blur_offsets(int size, int *lo, int *hi)
 /* Blur of screen pixel (x, y) (W x H, DEPTH screen-sized) from AO of
  * AW x AH = ceil(W/DIV) x ceil(H/DIV): the B x B taps lie in AO's texel
  * space around (x / DIV, y / DIV) (integer division), clamped to AO. */
-static float blur_pixel_div(const float *ao, int aw, int ah, const float *depth, int w, int size, int x, int y,
-                            int div)
+static float blur_pixel_div(const float *ao, int aw, int ah, const float *depth, int w, int size, int x,
+                            int y, int div)
 {
     if (depth && depth[(long)y * w + x] == 1.0f)
         return 1.0f;

@@ -48,40 +48,40 @@ enum {
 static const struct {
     const char *section, *name;
 } keys[K_COUNT] = {
-    [K_MODEL_PATH] = { "model", "path" },
-    [K_MODEL_UP] = { "model", "up" },
-    [K_MODEL_SCALE] = { "model", "scale" },
-    [K_MODEL_HIDE] = { "model", "hide" },
-    [K_CAM_EYE] = { "camera", "eye" },
-    [K_CAM_TARGET] = { "camera", "target" },
-    [K_CAM_UP] = { "camera", "up" },
-    [K_CAM_FOV] = { "camera", "fov" },
-    [K_CAM_NEAR] = { "camera", "near" },
-    [K_CAM_FAR] = { "camera", "far" },
-    [K_LIGHT_DIRECTION] = { "light", "direction" },
-    [K_LIGHT_COLOR] = { "light", "color" },
-    [K_LIGHT_AMBIENT] = { "light", "ambient" },
-    [K_LIGHT_WIDTH] = { "light", "width" },
-    [K_LIGHT_DEPTH] = { "light", "depth" },
-    [K_LIGHT_CENTER] = { "light", "center" },
-    [K_RENDER_BACKGROUND] = { "render", "background" },
-    [K_RENDER_WIDTH] = { "render", "width" },
-    [K_RENDER_HEIGHT] = { "render", "height" },
+    [K_MODEL_PATH] = {"model", "path"},
+    [K_MODEL_UP] = {"model", "up"},
+    [K_MODEL_SCALE] = {"model", "scale"},
+    [K_MODEL_HIDE] = {"model", "hide"},
+    [K_CAM_EYE] = {"camera", "eye"},
+    [K_CAM_TARGET] = {"camera", "target"},
+    [K_CAM_UP] = {"camera", "up"},
+    [K_CAM_FOV] = {"camera", "fov"},
+    [K_CAM_NEAR] = {"camera", "near"},
+    [K_CAM_FAR] = {"camera", "far"},
+    [K_LIGHT_DIRECTION] = {"light", "direction"},
+    [K_LIGHT_COLOR] = {"light", "color"},
+    [K_LIGHT_AMBIENT] = {"light", "ambient"},
+    [K_LIGHT_WIDTH] = {"light", "width"},
+    [K_LIGHT_DEPTH] = {"light", "depth"},
+    [K_LIGHT_CENTER] = {"light", "center"},
+    [K_RENDER_BACKGROUND] = {"render", "background"},
+    [K_RENDER_WIDTH] = {"render", "width"},
+    [K_RENDER_HEIGHT] = {"render", "height"},
 };
 
 typedef struct ini_state {
     const char *file;
     const char *text; /* whole file, NUL-terminated */
     size_t pos, len;
-    int line;         /* lines handed to inih so far = current line */
-    int failed;       /* an error was printed */
+    int line;   /* lines handed to inih so far = current line */
+    int failed; /* an error was printed */
     int line_too_long;
 
-    int given[K_COUNT];       /* line where the key was given, 0 = not */
-    char *raw[K_COUNT];       /* the value as written */
-    float vec[K_COUNT][3];    /* parsed vectors / scalars (vec[k][0]) */
+    int given[K_COUNT];    /* line where the key was given, 0 = not */
+    char *raw[K_COUNT];    /* the value as written */
+    float vec[K_COUNT][3]; /* parsed vectors / scalars (vec[k][0]) */
     long ival[K_COUNT];
-    char *model_path;         /* as written */
+    char *model_path; /* as written */
     int up_z;
     char **hide;
     int n_hide;
@@ -125,13 +125,13 @@ static char *ini_reader_fn(char *str, int num, void *stream)
     return str;
 }
 
-#define INI_FAIL(st, key, value, ...)                                                         \
-    do {                                                                                       \
-        char msg_[256];                                                                        \
-        snprintf(msg_, sizeof msg_, __VA_ARGS__);                                              \
-        rs_error("%s:%d: %s=%s: %s", (st)->file, (st)->line, (key), (value), msg_);            \
-        (st)->failed = 1;                                                                      \
-        return 0;                                                                              \
+#define INI_FAIL(st, key, value, ...)                                                                        \
+    do {                                                                                                     \
+        char msg_[256];                                                                                      \
+        snprintf(msg_, sizeof msg_, __VA_ARGS__);                                                            \
+        rs_error("%s:%d: %s=%s: %s", (st)->file, (st)->line, (key), (value), msg_);                          \
+        (st)->failed = 1;                                                                                    \
+        return 0;                                                                                            \
     } while (0)
 
 /* Parses "a b c" (blanks or commas between) into three finite floats. */
@@ -170,8 +170,7 @@ static int ini_handler_fn(void *user, const char *section, const char *name, con
     char key[160];
     snprintf(key, sizeof key, "%s.%s", section, name);
     if (st->line_too_long) {
-        rs_error("%s:%d: line longer than %d characters", st->file, st->line_too_long,
-                 INI_MAX_LINE - 2);
+        rs_error("%s:%d: line longer than %d characters", st->file, st->line_too_long, INI_MAX_LINE - 2);
         st->failed = 1;
         return 0;
     }
@@ -184,8 +183,7 @@ static int ini_handler_fn(void *user, const char *section, const char *name, con
         }
     }
     if (!known_section)
-        INI_FAIL(st, key, value, "unknown section [%s] (want model, camera, light, render)",
-                 section);
+        INI_FAIL(st, key, value, "unknown section [%s] (want model, camera, light, render)", section);
     if (k < 0)
         INI_FAIL(st, key, value, "unknown key in [%s]", section);
     if (st->given[k])
@@ -292,8 +290,8 @@ static char *expand_model_path(const char *ini_path, const char *p)
         if (env && env[0]) {
             root = rs_strdup(env);
         } else {
-            static const char *const tries[] = { "/../shared/scenes", "/../../shared/scenes",
-                                                 "/../../../shared/scenes" };
+            static const char *const tries[] = {"/../shared/scenes", "/../../shared/scenes",
+                                                "/../../../shared/scenes"};
             root = NULL;
             for (size_t i = 0; i < RS_COUNT(tries) && !root; i++) {
                 char *c = rs_sprintf("%s%s", dir, tries[i]);
@@ -324,7 +322,7 @@ static void frame_defaults(rs_scene *s)
     /* From the front (+z), a little right and above, just far enough that
      * the whole bounding sphere fits the default 40 degree view:
      * distance r / sin(20 deg) = 2.92 r. */
-    float dir[3] = { 0.35f, 0.35f, 1.0f };
+    float dir[3] = {0.35f, 0.35f, 1.0f};
     rs_vec3_normalize(dir);
     float dist = r / (float)sin(20.0 * 3.14159265358979323846 / 180.0);
     for (int k = 0; k < 3; k++) {
@@ -340,7 +338,7 @@ static void frame_defaults(rs_scene *s)
     s->fov = 40.0f;
     s->znear = r * 0.05f;
     s->zfar = r * 6.0f;
-    float ld[3] = { -0.4f, -1.0f, -0.6f };
+    float ld[3] = {-0.4f, -1.0f, -0.6f};
     rs_vec3_normalize(ld);
     memcpy(s->light_dir, ld, sizeof ld);
     s->ambient = 1.0f;
@@ -413,16 +411,15 @@ static int apply_ini(rs_scene *s, const ini_state *st, const char *file)
     /* Checks that mix given values with framed defaults. */
     if (!(s->zfar > s->znear)) {
         int k = GIVEN(K_CAM_NEAR) ? K_CAM_NEAR : K_CAM_FAR;
-        rs_error("%s:%d: camera.%s=%s: want near < far (near %g, far %g)", file, st->given[k],
-                 keys[k].name, st->raw[k], (double)s->znear, (double)s->zfar);
+        rs_error("%s:%d: camera.%s=%s: want near < far (near %g, far %g)", file, st->given[k], keys[k].name,
+                 st->raw[k], (double)s->znear, (double)s->zfar);
         return RS_ERR;
     }
-    float view[3] = { s->target[0] - s->eye[0], s->target[1] - s->eye[1],
-                      s->target[2] - s->eye[2] };
+    float view[3] = {s->target[0] - s->eye[0], s->target[1] - s->eye[1], s->target[2] - s->eye[2]};
     int k = GIVEN(K_CAM_TARGET) >= GIVEN(K_CAM_EYE) ? K_CAM_TARGET : K_CAM_EYE;
     if (!(rs_vec3_dot(view, view) > 0.0f)) {
-        rs_error("%s:%d: camera.%s=%s: eye and target coincide", file, st->given[k],
-                 keys[k].name, st->raw[k]);
+        rs_error("%s:%d: camera.%s=%s: eye and target coincide", file, st->given[k], keys[k].name,
+                 st->raw[k]);
         return RS_ERR;
     }
     float c[3];
@@ -431,8 +428,8 @@ static int apply_ini(rs_scene *s, const ini_state *st, const char *file)
     if (!(rs_vec3_dot(c, c) > 1e-10f)) {
         if (GIVEN(K_CAM_UP) || !GIVEN(k))
             k = K_CAM_UP;
-        rs_error("%s:%d: camera.%s=%s: up is parallel to the view direction", file,
-                 st->given[k], keys[k].name, st->raw[k] ? st->raw[k] : "0 1 0");
+        rs_error("%s:%d: camera.%s=%s: up is parallel to the view direction", file, st->given[k],
+                 keys[k].name, st->raw[k] ? st->raw[k] : "0 1 0");
         return RS_ERR;
     }
 #undef GIVEN
@@ -447,7 +444,7 @@ int rs_scene_load(const char *path, rs_scene *out)
     char ext[16];
     rs_extension(path, ext, sizeof ext);
 
-    rs_model_opts mo = { .path = path, .up_z = 0, .scale = 1.0f };
+    rs_model_opts mo = {.path = path, .up_z = 0, .scale = 1.0f};
     if (strcmp(ext, "ini") != 0) {
         if (rs_scene_load_model(out, &mo) != RS_OK) {
             rs_scene_free(out);
@@ -462,7 +459,7 @@ int rs_scene_load(const char *path, rs_scene *out)
     char *text = rs_read_file(path, &len);
     if (!text)
         return RS_ERR;
-    ini_state st = { .file = path, .text = text, .len = len };
+    ini_state st = {.file = path, .text = text, .len = len};
     int rc = ini_parse_stream(ini_reader_fn, &st, ini_handler_fn, &st);
     if (!st.failed && rc != 0) {
         /* a line inih could not parse (no '=' or ']') */
@@ -481,13 +478,11 @@ int rs_scene_load(const char *path, rs_scene *out)
             memcpy(shown, p, n);
             shown[n] = '\0';
         }
-        rs_error("%s:%d: '%s': cannot parse line (want [section] or key = value)", path, line,
-                 shown);
+        rs_error("%s:%d: '%s': cannot parse line (want [section] or key = value)", path, line, shown);
         st.failed = 1;
     }
     if (!st.failed && st.line_too_long) {
-        rs_error("%s:%d: line longer than %d characters", path, st.line_too_long,
-                 INI_MAX_LINE - 2);
+        rs_error("%s:%d: line longer than %d characters", path, st.line_too_long, INI_MAX_LINE - 2);
         st.failed = 1;
     }
     if (!st.failed && !st.model_path) {
@@ -534,7 +529,7 @@ void rs_scene_light_matrix(const rs_scene *s, float out[16])
     }
     /* +y up unless the light travels (almost) vertically; then -z, so the
      * light's image v axis points away from a default camera. */
-    float up[3] = { 0.0f, 1.0f, 0.0f };
+    float up[3] = {0.0f, 1.0f, 0.0f};
     if (fabsf(d[1]) > 0.99f) {
         up[1] = 0.0f;
         up[2] = -1.0f;

@@ -42,15 +42,15 @@ typedef struct rs_scene {
     rs_vertex *verts;
     uint32_t n_verts;
     uint32_t *indices;
-    uint32_t n_indices;    /* triangles = n_indices / 3 */
-    rs_draw *draws;        /* sorted by material */
+    uint32_t n_indices; /* triangles = n_indices / 3 */
+    rs_draw *draws;     /* sorted by material */
     int n_draws;
     rs_material *mats;
     int n_mats;
     rs_texture *texs;
     int n_texs;
 
-    float bmin[3], bmax[3]; /* bounding box of the drawn (not hidden) geometry */
+    float bmin[3], bmax[3];  /* bounding box of the drawn (not hidden) geometry */
     float center[3], radius; /* bounding sphere: box centre, half diagonal */
 
     /* [camera] */
@@ -66,7 +66,7 @@ typedef struct rs_scene {
     float light_center[3]; /* c; default the sphere centre */
     /* [render] */
     float background[3];
-    int width, height;     /* default 512 x 512 */
+    int width, height; /* default 512 x 512 */
 
     /* Load statistics (additive). */
     uint32_t n_degenerate;  /* zero-area or non-finite triangles dropped */
@@ -89,10 +89,10 @@ void rs_scene_light_matrix(const rs_scene *s, float out[16]);
 #include <stddef.h>
 /* What [model] asks of the model loader (scene_model.c). */
 typedef struct rs_model_opts {
-    const char *path;  /* model file */
-    int up_z;          /* rotate +z up to +y up: (x, y, z) -> (x, z, -y) */
-    float scale;       /* uniform scale of positions */
-    char **hide;       /* names of meshes / nodes / materials to leave out */
+    const char *path; /* model file */
+    int up_z;         /* rotate +z up to +y up: (x, y, z) -> (x, z, -y) */
+    float scale;      /* uniform scale of positions */
+    char **hide;      /* names of meshes / nodes / materials to leave out */
     int n_hide;
 } rs_model_opts;
 /* Fills verts, indices, draws, mats, texs, bmin/bmax, center/radius,
@@ -104,8 +104,7 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o);
 int rs_texture_load_file(rs_texture *t, const char *path);
 int rs_texture_load_memory(rs_texture *t, const char *name, const void *data, size_t len);
 /* Copies W x H RGBA8 (rows flipped when FLIP) and builds the mip chain. */
-int rs_texture_from_rgba8(rs_texture *t, const char *name, const uint8_t *rgba, int w, int h,
-                          int flip);
+int rs_texture_from_rgba8(rs_texture *t, const char *name, const uint8_t *rgba, int w, int h, int flip);
 void rs_texture_free(rs_texture *t);
 
 #endif

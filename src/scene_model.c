@@ -33,10 +33,9 @@ static int ply_type_size(const char *t)
         const char *name;
         int size;
     } types[] = {
-        { "char", 1 },   { "uchar", 1 },  { "int8", 1 },    { "uint8", 1 },   { "short", 2 },
-        { "ushort", 2 }, { "int16", 2 },  { "uint16", 2 },  { "int", 4 },     { "uint", 4 },
-        { "int32", 4 },  { "uint32", 4 }, { "float", 4 },   { "float32", 4 }, { "double", 8 },
-        { "float64", 8 },
+        {"char", 1},  {"uchar", 1},   {"int8", 1},   {"uint8", 1},   {"short", 2}, {"ushort", 2},
+        {"int16", 2}, {"uint16", 2},  {"int", 4},    {"uint", 4},    {"int32", 4}, {"uint32", 4},
+        {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8},
     };
     for (size_t i = 0; i < RS_COUNT(types); i++)
         if (strcmp(types[i].name, t) == 0)
@@ -57,7 +56,7 @@ static uint64_t ply_read_uint(const unsigned char *p, int size, int big)
 typedef struct ply_elem {
     uint64_t count;
     int n_props;
-    int size[PLY_MAX_PROPS];      /* scalar size, or list value size */
+    int size[PLY_MAX_PROPS];       /* scalar size, or list value size */
     int count_size[PLY_MAX_PROPS]; /* list count size, 0 for scalars */
 } ply_elem;
 
@@ -272,8 +271,7 @@ static void copy_str(char *dst, size_t cap, const char *src)
 
 /* ---- materials ------------------------------------------------------------ */
 
-static int get_color(const struct aiMaterial *m, const char *key, unsigned type, unsigned idx,
-                     float out[3])
+static int get_color(const struct aiMaterial *m, const char *key, unsigned type, unsigned idx, float out[3])
 {
     struct aiColor4D c;
     if (aiGetMaterialColor(m, key, type, idx, &c) != aiReturn_SUCCESS)
@@ -292,10 +290,10 @@ static int material_texture(rs_scene *s, const struct aiScene *ai, const struct 
                             const char *model_dir, const char *mat_name)
 {
     struct aiString str;
-    if (aiGetMaterialTexture(m, aiTextureType_DIFFUSE, 0, &str, NULL, NULL, NULL, NULL, NULL,
-                             NULL) != aiReturn_SUCCESS &&
-        aiGetMaterialTexture(m, aiTextureType_BASE_COLOR, 0, &str, NULL, NULL, NULL, NULL, NULL,
-                             NULL) != aiReturn_SUCCESS)
+    if (aiGetMaterialTexture(m, aiTextureType_DIFFUSE, 0, &str, NULL, NULL, NULL, NULL, NULL, NULL) !=
+            aiReturn_SUCCESS &&
+        aiGetMaterialTexture(m, aiTextureType_BASE_COLOR, 0, &str, NULL, NULL, NULL, NULL, NULL, NULL) !=
+            aiReturn_SUCCESS)
         return -1;
     if (str.length == 0)
         return -1;
@@ -305,8 +303,8 @@ static int material_texture(rs_scene *s, const struct aiScene *ai, const struct 
         char *ep = NULL;
         long k = strtol(str.data + 1, &ep, 10);
         if (*ep != '\0' || k < 0 || (unsigned long)k >= ai->mNumTextures) {
-            rs_warn("%s: material '%s': embedded texture %s missing; left untextured",
-                    s->model_path, mat_name, str.data);
+            rs_warn("%s: material '%s': embedded texture %s missing; left untextured", s->model_path,
+                    mat_name, str.data);
             return -1;
         }
         emb = ai->mTextures[k];
@@ -366,14 +364,13 @@ static void fill_material(rs_scene *s, const struct aiScene *ai, const struct ai
         out->kd[0] = out->kd[1] = out->kd[2] = 0.8f;
         return;
     }
-    if (!get_color(m, AI_MATKEY_COLOR_DIFFUSE, out->kd) &&
-        !get_color(m, AI_MATKEY_BASE_COLOR, out->kd))
+    if (!get_color(m, AI_MATKEY_COLOR_DIFFUSE, out->kd) && !get_color(m, AI_MATKEY_BASE_COLOR, out->kd))
         out->kd[0] = out->kd[1] = out->kd[2] = 0.8f;
     get_color(m, AI_MATKEY_COLOR_SPECULAR, out->ks);
     get_color(m, AI_MATKEY_COLOR_EMISSIVE, out->ke);
     float ns = 0.0f;
-    if (aiGetMaterialFloatArray(m, AI_MATKEY_SHININESS, &ns, NULL) == aiReturn_SUCCESS &&
-        isfinite(ns) && ns > 0.0f)
+    if (aiGetMaterialFloatArray(m, AI_MATKEY_SHININESS, &ns, NULL) == aiReturn_SUCCESS && isfinite(ns) &&
+        ns > 0.0f)
         out->ns = ns;
     out->texture = material_texture(s, ai, m, model_dir, out->name);
 }
@@ -434,9 +431,8 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
             return RS_ERR;
         }
     }
-    unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                     aiProcess_GenSmoothNormals | aiProcess_PreTransformVertices |
-                     aiProcess_SortByPType | aiProcess_ValidateDataStructure;
+    unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
+                     aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
     /* Generated normals smooth only across edges under 60 degrees, so the
      * boxes of the Cornell box and the furniture of the conference room keep
      * their hard edges (assimp's default, 175, rounds a cube into a ball). */
@@ -480,7 +476,7 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
     mark_nodes(ai->mRootNode, o, hidden, used);
     for (unsigned i = 0; i < nm; i++) {
         const struct aiMesh *m = ai->mMeshes[i];
-        struct aiString mn = { 0 };
+        struct aiString mn = {0};
         if (m->mMaterialIndex < ai->mNumMaterials)
             aiGetMaterialString(ai->mMaterials[m->mMaterialIndex], AI_MATKEY_NAME, &mn);
         if (name_hidden(o, m->mName.data, used) | name_hidden(o, mn.data, used))
@@ -511,7 +507,9 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
         free(hidden);
         aiReleaseImport(ai);
         rs_error("%s: no triangles%s", o->path,
-                 max_i ? " (too many)" : s->n_hidden_tris ? " left after hide" : "");
+                 max_i              ? " (too many)"
+                 : s->n_hidden_tris ? " left after hide"
+                                    : "");
         return RS_ERR;
     }
     s->verts = rs_malloc(max_v * sizeof *s->verts);
@@ -570,8 +568,7 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
                     s->n_degenerate++;
                     continue;
                 }
-                const float *p0 = s->verts[t[0]].pos, *p1 = s->verts[t[1]].pos,
-                            *p2 = s->verts[t[2]].pos;
+                const float *p0 = s->verts[t[0]].pos, *p1 = s->verts[t[1]].pos, *p2 = s->verts[t[2]].pos;
                 if (!vec_ok(p0) || !vec_ok(p1) || !vec_ok(p2)) {
                     s->n_degenerate++;
                     continue;
@@ -603,7 +600,7 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
             s->draws = rs_realloc(s->draws, sizeof *s->draws * (s->n_draws + 1));
             s->mats = rs_realloc(s->mats, sizeof *s->mats * (s->n_mats + 1));
             fill_material(s, ai, ai->mMaterials[mat], model_dir, &s->mats[s->n_mats]);
-            s->draws[s->n_draws] = (rs_draw){ first, s->n_indices - first, s->n_mats };
+            s->draws[s->n_draws] = (rs_draw){first, s->n_indices - first, s->n_mats};
             s->n_draws++;
             s->n_mats++;
         }

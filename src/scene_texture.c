@@ -90,8 +90,10 @@ static void build_mips(rs_texture *t)
                 int x0 = 2 * x < sw ? 2 * x : sw - 1;
                 int x1 = 2 * x + 1 < sw ? 2 * x + 1 : sw - 1;
                 const uint8_t *p[4] = {
-                    src + ((size_t)y0 * sw + x0) * 4, src + ((size_t)y0 * sw + x1) * 4,
-                    src + ((size_t)y1 * sw + x0) * 4, src + ((size_t)y1 * sw + x1) * 4,
+                    src + ((size_t)y0 * sw + x0) * 4,
+                    src + ((size_t)y0 * sw + x1) * 4,
+                    src + ((size_t)y1 * sw + x0) * 4,
+                    src + ((size_t)y1 * sw + x1) * 4,
                 };
                 uint8_t *o = dst + ((size_t)y * dw + x) * 4;
                 for (int c = 0; c < 3; c++) {
@@ -109,8 +111,7 @@ static void build_mips(rs_texture *t)
     }
 }
 
-int rs_texture_from_rgba8(rs_texture *t, const char *name, const uint8_t *rgba, int w, int h,
-                          int flip)
+int rs_texture_from_rgba8(rs_texture *t, const char *name, const uint8_t *rgba, int w, int h, int flip)
 {
     memset(t, 0, sizeof *t);
     snprintf(t->path, sizeof t->path, "%s", name);
@@ -129,8 +130,7 @@ int rs_texture_from_rgba8(rs_texture *t, const char *name, const uint8_t *rgba, 
 static int from_stbi(rs_texture *t, const char *name, stbi_uc *img, int w, int h)
 {
     if (!img) {
-        rs_warn("%s: cannot decode texture: %s; material left untextured", name,
-                stbi_failure_reason());
+        rs_warn("%s: cannot decode texture: %s; material left untextured", name, stbi_failure_reason());
         return RS_ERR;
     }
     if (w <= 0 || h <= 0 || w > 65536 || h > 65536) {

@@ -31,8 +31,14 @@ void rs_error(const char *fmt, ...)
     va_end(ap);
 }
 
-void rs_error_reset(void) { g_errors = 0; }
-int rs_error_count(void) { return g_errors; }
+void rs_error_reset(void)
+{
+    g_errors = 0;
+}
+int rs_error_count(void)
+{
+    return g_errors;
+}
 
 void rs_warn(const char *fmt, ...)
 {
@@ -461,7 +467,10 @@ uint64_t rs_hash64(const void *data, size_t len, uint64_t seed)
     return XXH3_64bits_withSeed(data, len, seed);
 }
 
-void rs_hex64(uint64_t h, char out[17]) { snprintf(out, 17, "%016llx", (unsigned long long)h); }
+void rs_hex64(uint64_t h, char out[17])
+{
+    snprintf(out, 17, "%016llx", (unsigned long long)h);
+}
 
 struct rs_hasher {
     XXH3_state_t *st;
@@ -477,8 +486,14 @@ rs_hasher *rs_hasher_create(void)
     return h;
 }
 
-void rs_hasher_update(rs_hasher *h, const void *data, size_t len) { XXH3_64bits_update(h->st, data, len); }
-uint64_t rs_hasher_digest(const rs_hasher *h) { return XXH3_64bits_digest(h->st); }
+void rs_hasher_update(rs_hasher *h, const void *data, size_t len)
+{
+    XXH3_64bits_update(h->st, data, len);
+}
+uint64_t rs_hasher_digest(const rs_hasher *h)
+{
+    return XXH3_64bits_digest(h->st);
+}
 
 void rs_hasher_destroy(rs_hasher *h)
 {
@@ -607,7 +622,10 @@ void rs_buf_append(rs_buf *b, const char *s, size_t n)
     b->data[b->len] = 0;
 }
 
-void rs_buf_puts(rs_buf *b, const char *s) { rs_buf_append(b, s, strlen(s)); }
+void rs_buf_puts(rs_buf *b, const char *s)
+{
+    rs_buf_append(b, s, strlen(s));
+}
 
 void rs_buf_printf(rs_buf *b, const char *fmt, ...)
 {

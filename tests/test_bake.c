@@ -32,8 +32,7 @@ static int setup(void **state)
         snprintf(datadir, sizeof datadir, "%s/data", d);
         free(d);
     }
-    snprintf(tmpdir, sizeof tmpdir, "%s/rsmc-bake-XXXXXX",
-             getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
+    snprintf(tmpdir, sizeof tmpdir, "%s/rsmc-bake-XXXXXX", getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
     return mkdtemp(tmpdir) ? 0 : -1;
 }
 
@@ -44,7 +43,10 @@ static int teardown(void **state)
     return 0;
 }
 
-static char *data_path(const char *name) { return rs_path_join(datadir, name); }
+static char *data_path(const char *name)
+{
+    return rs_path_join(datadir, name);
+}
 
 static int saved_fd = -1;
 static char cap_path[300];
@@ -121,8 +123,8 @@ static void test_poisson_quality(void **state)
             double t0 = rs_now();
             assert_int_equal(rs_poisson_generate(ns[a], seeds[b], &ps), RS_OK);
             double ms = (rs_now() - t0) * 1000;
-            printf("# %-5d %-5u %.4f  %.6f  %.4f  %.1f\n", ns[a], (unsigned)seeds[b], ps.rho,
-                   ps.d_min, ps.max_r, ms);
+            printf("# %-5d %-5u %.4f  %.6f  %.4f  %.1f\n", ns[a], (unsigned)seeds[b], ps.rho, ps.d_min,
+                   ps.max_r, ms);
             assert_int_equal(ps.n, ns[a]);
             assert_string_equal(ps.source, "generated");
             check_inside(&ps);
@@ -198,8 +200,7 @@ static void test_poisson_all_counts(void **state)
         if (m == 1024)
             break;
     }
-    printf("# %d sets in %.2f s, worst rho for N >= 8: %.4f (N = %d)\n", sets, rs_now() - t0, worst,
-           worst_n);
+    printf("# %d sets in %.2f s, worst rho for N >= 8: %.4f (N = %d)\n", sets, rs_now() - t0, worst, worst_n);
     assert_true(worst >= 0.6);
     rs_pointset ps;
     capture_begin();
@@ -407,8 +408,8 @@ static void test_bake_build(void **state)
     /* rsm: paper weights; pcss: uniform; blocker: its own seed (2 + 1000) */
     double r2sum = 0;
     for (int i = 0; i < 151; i++)
-        r2sum += (double)b.rsm.xy[2 * i] * b.rsm.xy[2 * i] +
-                 (double)b.rsm.xy[2 * i + 1] * b.rsm.xy[2 * i + 1];
+        r2sum +=
+            (double)b.rsm.xy[2 * i] * b.rsm.xy[2 * i] + (double)b.rsm.xy[2 * i + 1] * b.rsm.xy[2 * i + 1];
     double r2 = (double)b.rsm.xy[300] * b.rsm.xy[300] + (double)b.rsm.xy[301] * b.rsm.xy[301];
     assert_true(fabs(b.rsm.w[150] - r2 / r2sum) < 1e-7);
     assert_true(fabs(b.pcss.w[0] - 1.0 / 33) < 1e-9);

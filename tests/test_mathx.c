@@ -13,26 +13,26 @@
 
 static void xform(const float m[16], float x, float y, float z, float out[4])
 {
-    float v[4] = { x, y, z, 1.0f };
+    float v[4] = {x, y, z, 1.0f};
     rs_mat4_mul_vec4(m, v, out);
 }
 
 static void test_vec3(void **state)
 {
     (void)state;
-    float v[3] = { 3, 0, 4 };
+    float v[3] = {3, 0, 4};
     rs_vec3_normalize(v);
     assert_float_equal(v[0], 0.6f, EPS);
     assert_float_equal(v[2], 0.8f, EPS);
-    float z[3] = { 0, 0, 0 };
+    float z[3] = {0, 0, 0};
     rs_vec3_normalize(z); /* stays zero, no NaN */
     assert_true(z[0] == 0.0f && z[1] == 0.0f && z[2] == 0.0f);
-    float a[3] = { 1, 0, 0 }, b[3] = { 0, 1, 0 }, c[3];
+    float a[3] = {1, 0, 0}, b[3] = {0, 1, 0}, c[3];
     rs_vec3_cross(a, b, c);
     assert_float_equal(c[2], 1.0f, EPS); /* right-handed: x cross y = z */
     assert_float_equal(c[0], 0.0f, EPS);
     assert_float_equal(rs_vec3_dot(a, c), 0.0f, EPS);
-    float d[3] = { 1, 2, 3 };
+    float d[3] = {1, 2, 3};
     assert_float_equal(rs_vec3_dot(d, d), 14.0f, EPS);
     rs_vec3_cross(a, b, a); /* aliasing allowed */
     assert_float_equal(a[2], 1.0f, EPS);
@@ -44,9 +44,13 @@ static void test_mul(void **state)
     float id[16], t[16], s[16], ts[16], o[4];
     rs_mat4_identity(id);
     rs_mat4_identity(t);
-    t[12] = 1; t[13] = 2; t[14] = 3; /* translation lives in column 3 */
+    t[12] = 1;
+    t[13] = 2;
+    t[14] = 3; /* translation lives in column 3 */
     rs_mat4_identity(s);
-    s[0] = 2; s[5] = 2; s[10] = 2;
+    s[0] = 2;
+    s[5] = 2;
+    s[10] = 2;
     rs_mat4_mul(t, s, ts); /* scale first, then translate */
     xform(ts, 1, 1, 1, o);
     assert_float_equal(o[0], 3.0f, EPS);
@@ -67,7 +71,7 @@ static void test_mul(void **state)
 static void test_look_at(void **state)
 {
     (void)state;
-    float eye[3] = { 1, 2, 5 }, target[3] = { 1, 2, 0 }, up[3] = { 0, 1, 0 }, v[16], o[4];
+    float eye[3] = {1, 2, 5}, target[3] = {1, 2, 0}, up[3] = {0, 1, 0}, v[16], o[4];
     rs_mat4_look_at(eye, target, up, v);
     xform(v, 1, 2, 5, o); /* eye -> origin */
     assert_float_equal(o[0], 0.0f, EPS);
@@ -81,7 +85,7 @@ static void test_look_at(void **state)
     assert_float_equal(o[0], 1.0f, EPS);
     assert_float_equal(o[1], 1.0f, EPS);
     /* looking along +x from the origin: right = f x up = +z */
-    float e2[3] = { 0, 0, 0 }, t2[3] = { 10, 0, 0 };
+    float e2[3] = {0, 0, 0}, t2[3] = {10, 0, 0};
     rs_mat4_look_at(e2, t2, up, v);
     xform(v, 0, 0, 1, o);
     assert_float_equal(o[0], 1.0f, EPS);
@@ -145,9 +149,8 @@ static void test_ortho(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_vec3),        cmocka_unit_test(test_mul),
-        cmocka_unit_test(test_look_at),     cmocka_unit_test(test_perspective),
-        cmocka_unit_test(test_ortho),
+        cmocka_unit_test(test_vec3),        cmocka_unit_test(test_mul),   cmocka_unit_test(test_look_at),
+        cmocka_unit_test(test_perspective), cmocka_unit_test(test_ortho),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -135,8 +135,7 @@ static void check_invariants(const rs_scene *s)
 }
 
 /* Möller–Trumbore; t > 1e-4 hit distance along dir, or -1. */
-static float ray_tri(const float o[3], const float dir[3], const float *a, const float *b,
-                     const float *c)
+static float ray_tri(const float o[3], const float dir[3], const float *a, const float *b, const float *c)
 {
     float e1[3], e2[3], p[3], t[3], q[3];
     for (int k = 0; k < 3; k++) {
@@ -166,8 +165,8 @@ static int ray_hits(const rs_scene *s, const float o[3], const float dir[3], int
     for (int d = 0; d < s->n_draws; d++) {
         if (mat >= 0 && s->draws[d].material != mat)
             continue;
-        for (uint32_t i = s->draws[d].first_index;
-             i < s->draws[d].first_index + s->draws[d].index_count; i += 3) {
+        for (uint32_t i = s->draws[d].first_index; i < s->draws[d].first_index + s->draws[d].index_count;
+             i += 3) {
             if (ray_tri(o, dir, s->verts[s->indices[i]].pos, s->verts[s->indices[i + 1]].pos,
                         s->verts[s->indices[i + 2]].pos) > 0.0f)
                 return 1;
@@ -244,7 +243,7 @@ static void test_cornell_ini(void **state)
     assert_non_null(green);
     assert_float_equal(green->kd[1], 0.45f, 1e-6f);
 
-    float d[3] = { -0.4f, -1.0f, 0.15f };
+    float d[3] = {-0.4f, -1.0f, 0.15f};
     rs_vec3_normalize(d);
     for (int k = 0; k < 3; k++)
         assert_float_equal(s.light_dir[k], d[k], 1e-6f);
@@ -259,7 +258,7 @@ static void test_cornell_ini(void **state)
      * and the floor face the light, the green and back walls do not; the
      * tall box throws a shadow onto floor that the camera sees; over 30 % of
      * the floor is lit. */
-    float L[3] = { -d[0], -d[1], -d[2] };
+    float L[3] = {-d[0], -d[1], -d[2]};
     int floor = find_mat_index(&s, "floor"), tall = find_mat_index(&s, "tallBox");
     int rightw = find_mat_index(&s, "rightWall"), leftw = find_mat_index(&s, "leftWall");
     int backw = find_mat_index(&s, "backWall");
@@ -278,9 +277,9 @@ static void test_cornell_ini(void **state)
     int lit = 0, tall_shadow = 0, seen_shadow = 0, total = 0;
     for (float x = -0.95f; x <= 0.95f; x += 0.05f) {
         for (float z = -1.0f; z <= 0.95f; z += 0.05f) {
-            float p[3] = { x, 0.001f, z };
+            float p[3] = {x, 0.001f, z};
             /* skip points under a box */
-            float up[3] = { 0, 1, 0 };
+            float up[3] = {0, 1, 0};
             if (ray_hits(&s, p, up, tall) || ray_hits(&s, p, up, find_mat_index(&s, "shortBox")))
                 continue;
             total++;
@@ -288,7 +287,7 @@ static void test_cornell_ini(void **state)
             lit += !blocked;
             if (blocked && ray_hits(&s, p, L, tall)) {
                 tall_shadow++;
-                float to_eye[3] = { s.eye[0] - p[0], s.eye[1] - p[1], s.eye[2] - p[2] };
+                float to_eye[3] = {s.eye[0] - p[0], s.eye[1] - p[1], s.eye[2] - p[2]};
                 float t = sqrtf(rs_vec3_dot(to_eye, to_eye));
                 for (int k = 0; k < 3; k++)
                     to_eye[k] /= t;
@@ -318,15 +317,14 @@ static void test_cornell_hide(void **state)
         uint32_t tris;
         const char *gone;
     } cases[] = {
-        { "tallBox", 24, "tallBox" },       /* material only */
-        { "leftWall", 34, "leftWall" },     /* not the short box after it */
-        { "shortBox", 12, "tallBox" },      /* mesh name: both boxes */
-        { "CEILING", 34, "ceiling" },       /* letter case ignored */
-        { "floor, light", 32, "floor" },    /* commas separate too */
+        {"tallBox", 24, "tallBox"},    /* material only */
+        {"leftWall", 34, "leftWall"},  /* not the short box after it */
+        {"shortBox", 12, "tallBox"},   /* mesh name: both boxes */
+        {"CEILING", 34, "ceiling"},    /* letter case ignored */
+        {"floor, light", 32, "floor"}, /* commas separate too */
     };
     for (size_t i = 0; i < RS_COUNT(cases); i++) {
-        char *ini = rs_sprintf("[model]\npath = %s/%s\nhide = %s\n", g_root, CORNELL_OBJ,
-                               cases[i].hide);
+        char *ini = rs_sprintf("[model]\npath = %s/%s\nhide = %s\n", g_root, CORNELL_OBJ, cases[i].hide);
         char *p = tmp_file("hide.ini", ini);
         rs_scene s;
         assert_int_equal(rs_scene_load(p, &s), RS_OK);
@@ -369,7 +367,7 @@ static void test_bare_framing(void **state)
         assert_float_equal(s.light_center[k], s.center[k], 1e-6f);
     }
     assert_float_equal(s.radius, sqrtf(3.0f) * 0.5f, 1e-6f);
-    float v[3] = { s.eye[0] - s.center[0], s.eye[1] - s.center[1], s.eye[2] - s.center[2] };
+    float v[3] = {s.eye[0] - s.center[0], s.eye[1] - s.center[1], s.eye[2] - s.center[2]};
     float dist = sqrtf(rs_vec3_dot(v, v));
     assert_true(dist > s.radius * 2.0f); /* outside the bounding sphere */
     rs_vec3_normalize(v);
@@ -378,7 +376,7 @@ static void test_bare_framing(void **state)
     assert_float_equal(s.fov, 40.0f, 0.0f);
     assert_true(s.znear > 0.0f && s.znear < dist - s.radius);
     assert_true(s.zfar > dist + s.radius);
-    float d[3] = { -0.4f, -1.0f, -0.6f };
+    float d[3] = {-0.4f, -1.0f, -0.6f};
     rs_vec3_normalize(d);
     for (int k = 0; k < 3; k++) {
         assert_float_equal(s.light_dir[k], d[k], 1e-6f);
@@ -396,12 +394,12 @@ static void test_bare_framing(void **state)
     rs_mat4_perspective(s.fov, (float)s.width / s.height, s.znear, s.zfar, proj);
     rs_mat4_mul(proj, view, vp);
     for (uint32_t i = 0; i < s.n_verts; i++) {
-        float p[4] = { s.verts[i].pos[0], s.verts[i].pos[1], s.verts[i].pos[2], 1 }, o[4];
+        float p[4] = {s.verts[i].pos[0], s.verts[i].pos[1], s.verts[i].pos[2], 1}, o[4];
         rs_mat4_mul_vec4(vp, p, o);
         for (int k = 0; k < 3; k++)
             assert_true(fabsf(o[k] / o[3]) < 1.0f || (k == 2 && o[2] / o[3] >= 0.0f));
     }
-    float c4[4] = { s.center[0], s.center[1], s.center[2], 1 }, o[4];
+    float c4[4] = {s.center[0], s.center[1], s.center[2], 1}, o[4];
     rs_mat4_mul_vec4(vp, c4, o);
     assert_float_equal(o[0] / o[3], 0.0f, 1e-5f);
     assert_float_equal(o[1] / o[3], 0.0f, 1e-5f);
@@ -416,14 +414,14 @@ static void test_bare_framing(void **state)
     assert_float_equal(o[2], 0.5f, 1e-5f);
     assert_float_equal(o[3], 1.0f, 1e-6f);
     float r = s.radius;
-    float near4[4] = { s.center[0] - d[0] * r, s.center[1] - d[1] * r, s.center[2] - d[2] * r, 1 };
-    float far4[4] = { s.center[0] + d[0] * r, s.center[1] + d[1] * r, s.center[2] + d[2] * r, 1 };
+    float near4[4] = {s.center[0] - d[0] * r, s.center[1] - d[1] * r, s.center[2] - d[2] * r, 1};
+    float far4[4] = {s.center[0] + d[0] * r, s.center[1] + d[1] * r, s.center[2] + d[2] * r, 1};
     rs_mat4_mul_vec4(lm, near4, o);
     assert_float_equal(o[2], 0.0f, 1e-5f);
     rs_mat4_mul_vec4(lm, far4, o);
     assert_float_equal(o[2], 1.0f, 1e-5f);
     for (uint32_t i = 0; i < s.n_verts; i++) {
-        float p[4] = { s.verts[i].pos[0], s.verts[i].pos[1], s.verts[i].pos[2], 1 };
+        float p[4] = {s.verts[i].pos[0], s.verts[i].pos[1], s.verts[i].pos[2], 1};
         rs_mat4_mul_vec4(lm, p, o);
         for (int k = 0; k < 2; k++)
             assert_true(fabsf(o[k]) <= 1.0f);
@@ -438,7 +436,7 @@ static void test_bare_framing(void **state)
         assert_true(isfinite(lm[i]));
     rs_mat4_mul_vec4(lm, c4, o);
     assert_float_equal(o[2], 0.5f, 1e-5f);
-    float top4[4] = { s.center[0], s.center[1] + r, s.center[2], 1 };
+    float top4[4] = {s.center[0], s.center[1] + r, s.center[2], 1};
     rs_mat4_mul_vec4(lm, top4, o);
     assert_float_equal(o[2], 0.0f, 1e-5f);
     rs_scene_free(&s);
@@ -465,7 +463,7 @@ static void test_light_extents(void **state)
     assert_float_equal(s.background[1], 0.2f, 0.0f);
     float lm[16], o[4];
     rs_scene_light_matrix(&s, lm);
-    float c[4] = { 1, 2, 3, 1 }, e[4] = { 1, 2, 8, 1 }, x[4] = { 3, 2, 3, 1 };
+    float c[4] = {1, 2, 3, 1}, e[4] = {1, 2, 8, 1}, x[4] = {3, 2, 3, 1};
     rs_mat4_mul_vec4(lm, c, o);
     assert_float_equal(o[2], 0.5f, 1e-6f);
     rs_mat4_mul_vec4(lm, e, o); /* the light's eye: c - d * D/2 */
@@ -484,8 +482,7 @@ static void test_up_z_scale(void **state)
     (void)state;
     rs_scene a, b;
     assert_int_equal(rs_scene_load(MODELS "/tetra_le.ply", &a), RS_OK);
-    char *ini = rs_sprintf("[model]\npath = %s/%s\nup = z\nscale = 2\n", g_root,
-                           MODELS "/tetra_le.ply");
+    char *ini = rs_sprintf("[model]\npath = %s/%s\nup = z\nscale = 2\n", g_root, MODELS "/tetra_le.ply");
     char *p = tmp_file("upz.ini", ini);
     assert_int_equal(rs_scene_load(p, &b), RS_OK);
     check_invariants(&b);
@@ -597,8 +594,7 @@ static void test_texture_mips(void **state)
     (void)state;
     /* 3 x 2, rows given top first: top row white/black/white, bottom red */
     uint8_t px[3 * 2 * 4] = {
-        255, 255, 255, 255, 0, 0, 0, 255, 255, 255, 255, 255,
-        255, 0, 0, 255, 255, 0, 0, 255, 255, 0, 0, 0,
+        255, 255, 255, 255, 0, 0, 0, 255, 255, 255, 255, 255, 255, 0, 0, 255, 255, 0, 0, 255, 255, 0, 0, 0,
     };
     rs_texture t;
     assert_int_equal(rs_texture_from_rgba8(&t, "mem", px, 3, 2, 1), RS_OK);
@@ -617,7 +613,7 @@ static void test_texture_mips(void **state)
     rs_texture_free(&t);
 
     /* 2x2 grey 50 % in linear light: sRGB 188, not 128 */
-    uint8_t bw[16] = { 255, 255, 255, 255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255, 255 };
+    uint8_t bw[16] = {255, 255, 255, 255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255, 255};
     assert_int_equal(rs_texture_from_rgba8(&t, "bw", bw, 2, 2, 0), RS_OK);
     assert_int_equal(t.levels, 2);
     assert_int_equal(t.pixels[1][0], 188);
@@ -641,7 +637,7 @@ static void test_texture_case_and_missing(void **state)
     FILE *f = fopen(tex, "wb");
     assert_non_null(f);
     fputs("P6\n2 2\n255\n", f);
-    const uint8_t rgb[12] = { 255, 0, 0, 255, 0, 0, 0, 0, 255, 0, 0, 255 }; /* red top */
+    const uint8_t rgb[12] = {255, 0, 0, 255, 0, 0, 0, 0, 255, 0, 0, 255}; /* red top */
     fwrite(rgb, 1, sizeof rgb, f);
     fclose(f);
     free(tex);
@@ -684,9 +680,9 @@ static void test_texture_case_and_missing(void **state)
 /* ---- errors -------------------------------------------------------------------- */
 
 typedef struct bad_case {
-    const char *body;  /* appended after "[model]\npath = <cornell>\n" (2 lines) */
-    int line;          /* expected line, 0 = do not check */
-    const char *want;  /* substring of the one message line */
+    const char *body; /* appended after "[model]\npath = <cornell>\n" (2 lines) */
+    int line;         /* expected line, 0 = do not check */
+    const char *want; /* substring of the one message line */
 } bad_case;
 
 /* Loads PATH, wants RS_ERR and exactly one error line containing WANT and
@@ -720,45 +716,45 @@ static void expect_error(const char *path, int line, const char *want)
     expect_error_in(path, NULL, line, want);
 }
 
-#define LONG_LINE                                                                          \
-    "0123456789012345678901234567890123456789012345678901234567890123456789012345678901234" \
-    "5678901234567890123456789012345678901234567890123456789012345678901234567890123456789" \
+#define LONG_LINE                                                                                            \
+    "0123456789012345678901234567890123456789012345678901234567890123456789012345678901234"                  \
+    "5678901234567890123456789012345678901234567890123456789012345678901234567890123456789"                  \
     "0123456789012345678901234567890123456789"
 
 static void test_bad_ini(void **state)
 {
     (void)state;
     static const bad_case cases[] = {
-        { "[camera]\nfoo = 1\n", 4, "camera.foo=1: unknown key" },
-        { "[bogus]\nx = 1\n", 4, "bogus.x=1: unknown section" },
-        { "[camera]\nfov = abc\n", 4, "camera.fov=abc:" },
-        { "[camera]\nfov = 180\n", 4, "camera.fov=180:" },
-        { "[camera]\nfov = 0\n", 4, "camera.fov=0:" },
-        { "[camera]\neye = 1 2\n", 4, "camera.eye=1 2: want 3" },
-        { "[camera]\neye = 1 2 3 4\n", 4, "camera.eye=1 2 3 4:" },
-        { "[camera]\neye = 0 nan 1\n", 4, "camera.eye=0 nan 1:" },
-        { "[camera]\nnear = inf\n", 4, "camera.near=inf:" },
-        { "[camera]\nnear = 0\n", 4, "camera.near=0:" },
-        { "[camera]\nnear = 2\nfar = 1\n", 5, "camera.far=1: want far > near" },
-        { "[camera]\nfar = 1\nnear = 1\n", 5, "camera.near=1: want near < far" },
-        { "[camera]\nnear = 500\n", 4, "camera.near=500: want near < far" },
-        { "[camera]\neye = 0 1 0\ntarget = 0 1 0\n", 5, "eye and target coincide" },
-        { "[camera]\neye = 0 5 0\ntarget = 0 1 0\n", 0, "parallel" },
-        { "[camera]\nup = 0 0 0\n", 4, "camera.up=0 0 0: want a nonzero" },
-        { "[light]\ndirection = 0 0 0\n", 4, "light.direction=0 0 0: want a nonzero" },
-        { "[light]\ncolor = 1 -1 1\n", 4, "light.color=1 -1 1:" },
-        { "[light]\nwidth = -1\n", 4, "light.width=-1:" },
-        { "[render]\nwidth = 0\n", 4, "render.width=0: want an integer in 1..16384" },
-        { "[render]\nheight = 16385\n", 4, "render.height=16385:" },
-        { "[render]\nwidth = 1.5\n", 4, "render.width=1.5:" },
-        { "[render]\nbackground = 1e40 0 0\n", 4, "render.background=1e40 0 0:" },
-        { "[model]\nup = x\n", 4, "model.up=x: want y or z" },
-        { "scale = 0\n", 3, "model.scale=0:" },
-        { "path = other.obj\n", 3, "duplicate key (first given on line 2)" },
-        { "\n\n[camera]\nthis line has no equals sign\n", 6, "cannot parse line" },
-        { "[camera]\n  fov = 1e3\n", 4, "camera.fov=1e3:" }, /* indented: still a key */
-        { "; " LONG_LINE "\n[camera]\nfov = 30\n", 3, "line longer than 198" },
-        { "[camera]\nfov = 30\n; " LONG_LINE "\n", 5, "line longer than 198" },
+        {"[camera]\nfoo = 1\n", 4, "camera.foo=1: unknown key"},
+        {"[bogus]\nx = 1\n", 4, "bogus.x=1: unknown section"},
+        {"[camera]\nfov = abc\n", 4, "camera.fov=abc:"},
+        {"[camera]\nfov = 180\n", 4, "camera.fov=180:"},
+        {"[camera]\nfov = 0\n", 4, "camera.fov=0:"},
+        {"[camera]\neye = 1 2\n", 4, "camera.eye=1 2: want 3"},
+        {"[camera]\neye = 1 2 3 4\n", 4, "camera.eye=1 2 3 4:"},
+        {"[camera]\neye = 0 nan 1\n", 4, "camera.eye=0 nan 1:"},
+        {"[camera]\nnear = inf\n", 4, "camera.near=inf:"},
+        {"[camera]\nnear = 0\n", 4, "camera.near=0:"},
+        {"[camera]\nnear = 2\nfar = 1\n", 5, "camera.far=1: want far > near"},
+        {"[camera]\nfar = 1\nnear = 1\n", 5, "camera.near=1: want near < far"},
+        {"[camera]\nnear = 500\n", 4, "camera.near=500: want near < far"},
+        {"[camera]\neye = 0 1 0\ntarget = 0 1 0\n", 5, "eye and target coincide"},
+        {"[camera]\neye = 0 5 0\ntarget = 0 1 0\n", 0, "parallel"},
+        {"[camera]\nup = 0 0 0\n", 4, "camera.up=0 0 0: want a nonzero"},
+        {"[light]\ndirection = 0 0 0\n", 4, "light.direction=0 0 0: want a nonzero"},
+        {"[light]\ncolor = 1 -1 1\n", 4, "light.color=1 -1 1:"},
+        {"[light]\nwidth = -1\n", 4, "light.width=-1:"},
+        {"[render]\nwidth = 0\n", 4, "render.width=0: want an integer in 1..16384"},
+        {"[render]\nheight = 16385\n", 4, "render.height=16385:"},
+        {"[render]\nwidth = 1.5\n", 4, "render.width=1.5:"},
+        {"[render]\nbackground = 1e40 0 0\n", 4, "render.background=1e40 0 0:"},
+        {"[model]\nup = x\n", 4, "model.up=x: want y or z"},
+        {"scale = 0\n", 3, "model.scale=0:"},
+        {"path = other.obj\n", 3, "duplicate key (first given on line 2)"},
+        {"\n\n[camera]\nthis line has no equals sign\n", 6, "cannot parse line"},
+        {"[camera]\n  fov = 1e3\n", 4, "camera.fov=1e3:"}, /* indented: still a key */
+        {"; " LONG_LINE "\n[camera]\nfov = 30\n", 3, "line longer than 198"},
+        {"[camera]\nfov = 30\n; " LONG_LINE "\n", 5, "line longer than 198"},
     };
     for (size_t i = 0; i < RS_COUNT(cases); i++) {
         char *ini = rs_sprintf("[model]\npath = %s/%s\n%s", g_root, CORNELL_OBJ, cases[i].body);
@@ -770,8 +766,7 @@ static void test_bad_ini(void **state)
         free(ini);
     }
     /* CRLF line endings parse, and errors still name the right line */
-    char *ini = rs_sprintf("[model]\r\npath = %s/%s\r\n[camera]\r\nfov = 45\r\n", g_root,
-                           CORNELL_OBJ);
+    char *ini = rs_sprintf("[model]\r\npath = %s/%s\r\n[camera]\r\nfov = 45\r\n", g_root, CORNELL_OBJ);
     char *p = tmp_file("crlf.ini", ini);
     rs_scene s;
     assert_int_equal(rs_scene_load(p, &s), RS_OK);
@@ -792,11 +787,11 @@ static void test_bad_models(void **state)
     static const struct {
         const char *model, *want;
     } cases[] = {
-        { "no_such_model.obj", "cannot load" },
-        { MODELS "/lines.obj", "no triangles" },
-        { MODELS "/empty.obj", "cannot load" },
-        { MODELS "/truncated.obj", "cannot load" },
-        { MODELS "/truncated.ply", "cannot load: binary PLY: truncated" },
+        {"no_such_model.obj", "cannot load"},
+        {MODELS "/lines.obj", "no triangles"},
+        {MODELS "/empty.obj", "cannot load"},
+        {MODELS "/truncated.obj", "cannot load"},
+        {MODELS "/truncated.ply", "cannot load: binary PLY: truncated"},
     };
     for (size_t i = 0; i < RS_COUNT(cases); i++) {
         /* bare model path */
@@ -851,11 +846,11 @@ static void test_bundled_scenes(void **state)
         const char *ini, *model;
         uint32_t min_tris;
     } scenes[] = {
-        { "scenes/bunny.ini", "stanford-bunny/bun_zipper.ply", 69000 },
-        { "scenes/bunny-144k.ini", "stanford-bunny-mcguire-144k/bunny.obj", 144000 },
-        { "scenes/nefertiti.ini", "nefertiti/nefertiti.obj", 99000 },
-        { "scenes/conference.ini", "conference-room/conference.obj", 330000 },
-        { "scenes/sponza.ini", "dabrovic-sponza/sponza.obj", 66000 },
+        {"scenes/bunny.ini", "stanford-bunny/bun_zipper.ply", 69000},
+        {"scenes/bunny-144k.ini", "stanford-bunny-mcguire-144k/bunny.obj", 144000},
+        {"scenes/nefertiti.ini", "nefertiti/nefertiti.obj", 99000},
+        {"scenes/conference.ini", "conference-room/conference.obj", 330000},
+        {"scenes/sponza.ini", "dabrovic-sponza/sponza.obj", 66000},
     };
     int ran = 0;
     for (size_t i = 0; i < RS_COUNT(scenes); i++) {
@@ -871,14 +866,14 @@ static void test_bundled_scenes(void **state)
         check_invariants(&s);
         assert_true(s.n_indices / 3 >= scenes[i].min_tris);
         /* the camera sees the scene's centre in front of it */
-        float view[16], c4[4] = { s.center[0], s.center[1], s.center[2], 1 }, o[4];
+        float view[16], c4[4] = {s.center[0], s.center[1], s.center[2], 1}, o[4];
         rs_mat4_look_at(s.eye, s.target, s.up, view);
         rs_mat4_mul_vec4(view, c4, o);
         assert_true(o[2] < 0.0f);
         print_message("# %-22s %7u triangles %3d materials %2d textures %4u degenerate "
                       "%6u hidden  load %.3f s\n",
-                      scenes[i].ini, s.n_indices / 3, s.n_mats, s.n_texs, s.n_degenerate,
-                      s.n_hidden_tris, s.load_seconds);
+                      scenes[i].ini, s.n_indices / 3, s.n_mats, s.n_texs, s.n_degenerate, s.n_hidden_tris,
+                      s.load_seconds);
         if (strstr(scenes[i].ini, "nefertiti")) /* up = z: her height is now y */
             assert_true(s.bmax[1] - s.bmin[1] > s.bmax[2] - s.bmin[2]);
         if (strstr(scenes[i].ini, "conference")) {
@@ -935,22 +930,14 @@ static int teardown(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_cornell_bare),
-        cmocka_unit_test(test_cornell_ini),
-        cmocka_unit_test(test_cornell_hide),
-        cmocka_unit_test(test_bare_framing),
-        cmocka_unit_test(test_light_extents),
-        cmocka_unit_test(test_up_z_scale),
-        cmocka_unit_test(test_ply_binary),
-        cmocka_unit_test(test_gltf),
-        cmocka_unit_test(test_degenerate),
-        cmocka_unit_test(test_deterministic),
-        cmocka_unit_test(test_texture_mips),
-        cmocka_unit_test(test_texture_case_and_missing),
-        cmocka_unit_test(test_bad_ini),
-        cmocka_unit_test(test_bad_models),
-        cmocka_unit_test(test_rsmc_scenes_env),
-        cmocka_unit_test(test_bundled_scenes),
+        cmocka_unit_test(test_cornell_bare),    cmocka_unit_test(test_cornell_ini),
+        cmocka_unit_test(test_cornell_hide),    cmocka_unit_test(test_bare_framing),
+        cmocka_unit_test(test_light_extents),   cmocka_unit_test(test_up_z_scale),
+        cmocka_unit_test(test_ply_binary),      cmocka_unit_test(test_gltf),
+        cmocka_unit_test(test_degenerate),      cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_texture_mips),    cmocka_unit_test(test_texture_case_and_missing),
+        cmocka_unit_test(test_bad_ini),         cmocka_unit_test(test_bad_models),
+        cmocka_unit_test(test_rsmc_scenes_env), cmocka_unit_test(test_bundled_scenes),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

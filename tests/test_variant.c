@@ -23,8 +23,7 @@ static char tmpdir[256];
 static int setup_dir(void **state)
 {
     (void)state;
-    snprintf(tmpdir, sizeof tmpdir, "%s/rsmc-variant-XXXXXX",
-             getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
+    snprintf(tmpdir, sizeof tmpdir, "%s/rsmc-variant-XXXXXX", getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp");
     return mkdtemp(tmpdir) ? 0 : -1;
 }
 
@@ -155,13 +154,35 @@ static void test_defaults_match_spec(void **state)
 static void test_keys_sorted_and_complete(void **state)
 {
     (void)state;
-    static const char *const want[] = {
-        "rsm.enabled", "rsm.samples", "rsm.radius", "rsm.intensity", "rsm.weighting",
-        "rsm.min_distance", "rsm.size", "rsm.seed", "rsm.points", "pcss.mode", "pcss.samples",
-        "pcss.blocker_samples", "pcss.light_angle", "pcss.bias_min", "pcss.bias_slope",
-        "pcss.pcf_radius", "pcss.seed", "pcss.points", "pcss.blocker_points", "ssao.enabled",
-        "ssao.kernel", "ssao.radius", "ssao.bias", "ssao.power", "ssao.noise", "ssao.seed", "ssao.scale",
-        "blur.size", "lighting.ambient"};
+    static const char *const want[] = {"rsm.enabled",
+                                       "rsm.samples",
+                                       "rsm.radius",
+                                       "rsm.intensity",
+                                       "rsm.weighting",
+                                       "rsm.min_distance",
+                                       "rsm.size",
+                                       "rsm.seed",
+                                       "rsm.points",
+                                       "pcss.mode",
+                                       "pcss.samples",
+                                       "pcss.blocker_samples",
+                                       "pcss.light_angle",
+                                       "pcss.bias_min",
+                                       "pcss.bias_slope",
+                                       "pcss.pcf_radius",
+                                       "pcss.seed",
+                                       "pcss.points",
+                                       "pcss.blocker_points",
+                                       "ssao.enabled",
+                                       "ssao.kernel",
+                                       "ssao.radius",
+                                       "ssao.bias",
+                                       "ssao.power",
+                                       "ssao.noise",
+                                       "ssao.seed",
+                                       "ssao.scale",
+                                       "blur.size",
+                                       "lighting.ambient"};
     const char *const *k = rs_variant_keys();
     int n = 0;
     for (; k[n]; n++)
@@ -277,26 +298,25 @@ static void test_set_errors(void **state)
 static void test_ini_sections_and_dotted(void **state)
 {
     (void)state;
-    char *path = write_tmp("good.ini",
-                           "; a variant\n"
-                           "rsm.samples = 64\n"
-                           "ssao.kernel = 32   ; inline comment\n"
-                           "\n"
-                           "[rsm]\n"
-                           "radius = 0.05\n"
-                           "weighting = uniform\n"
-                           "points = pts/a.csv\n"
-                           "[pcss]\n"
-                           "mode = pcf\n"
-                           "pcf_radius = 3.5\n"
-                           "blocker_points = /abs/b.csv\n"
-                           "[ssao]\r\n"
-                           "enabled = off\r\n"
-                           "noise = 8\n"
-                           "[blur]\n"
-                           "size = 5\n"
-                           "[lighting]\n"
-                           "ambient = 0.25\n");
+    char *path = write_tmp("good.ini", "; a variant\n"
+                                       "rsm.samples = 64\n"
+                                       "ssao.kernel = 32   ; inline comment\n"
+                                       "\n"
+                                       "[rsm]\n"
+                                       "radius = 0.05\n"
+                                       "weighting = uniform\n"
+                                       "points = pts/a.csv\n"
+                                       "[pcss]\n"
+                                       "mode = pcf\n"
+                                       "pcf_radius = 3.5\n"
+                                       "blocker_points = /abs/b.csv\n"
+                                       "[ssao]\r\n"
+                                       "enabled = off\r\n"
+                                       "noise = 8\n"
+                                       "[blur]\n"
+                                       "size = 5\n"
+                                       "[lighting]\n"
+                                       "ambient = 0.25\n");
     rs_variant v;
     rs_variant_defaults(&v);
     assert_int_equal(rs_variant_load_ini(&v, path), RS_OK);
