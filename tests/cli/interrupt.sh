@@ -39,7 +39,11 @@ interrupted() {
         if [ -f "$out/$want" ]; then ok "$n (finished before $sig at ${delay}s)"
         else notok "$n: exit 0 but $out/$want missing"; fi
     elif [ -e "$out" ]; then
-        notok "$n: $out exists after $sig (exit $rc)"
+        # the signal came while the finished folder was being renamed into
+        # place (signals are blocked there): the commit completes, then the
+        # signal ends the process. The folder must then be whole.
+        if [ -f "$out/$want" ]; then ok "$n (committed whole as $sig arrived, exit $rc)"
+        else notok "$n: $out exists after $sig but $out/$want is missing (exit $rc)"; fi
     elif [ "$waited" -gt 10 ]; then
         notok "$n: took ${waited}s to stop after $sig"
     elif [ "$rc" -eq 130 ] || [ "$rc" -eq 143 ] || [ "$rc" -eq 2 ]; then
