@@ -175,32 +175,6 @@ static void mean_median(const double *v, int n, double *mean, double *median)
     free(s);
 }
 
-static void frame_ubo(const rs_scene *sc, const rt_manifest *m, int w, int h, int rsm, rs_frame_ubo *f)
-{
-    memset(f, 0, sizeof *f);
-    rs_mat4_look_at(sc->eye, sc->target, sc->up, f->view);
-    rs_mat4_perspective(sc->fov, (float)w / (float)h, sc->znear, sc->zfar, f->proj);
-    rs_mat4_mul(f->proj, f->view, f->view_proj);
-    rs_scene_light_matrix(sc, f->light_view_proj);
-    memcpy(f->eye, sc->eye, sizeof sc->eye);
-    f->eye[3] = 1.0f;
-    memcpy(f->light_dir, sc->light_dir, sizeof sc->light_dir);
-    memcpy(f->light_color, sc->light_color, sizeof sc->light_color);
-    memcpy(f->background, sc->background, sizeof sc->background);
-    f->background[3] = 1.0f;
-    float W = sc->light_width > 0 ? sc->light_width : 2.0f * sc->radius;
-    float D = sc->light_depth > 0 ? sc->light_depth : 2.0f * sc->radius;
-    const double deg = 3.14159265358979323846 / 180.0;
-    f->rsm_params[0] = m->params.rsm_radius * W;
-    f->rsm_params[1] = (float)((double)(D / W) * tan(0.5 * (double)m->params.pcss_light_angle * deg));
-    f->rsm_params[2] = 1.0f / (float)rsm;
-    f->rsm_params[3] = sc->ambient;
-    f->screen[0] = w;
-    f->screen[1] = h;
-    f->screen[2] = rsm;
-    f->screen[3] = 0;
-}
-
 /* ---- --inputs-from ---------------------------------------------------------- */
 
 /* Layers of RUN/PASS.exr, checked against the pass: one layer per
@@ -555,7 +529,7 @@ int run_main(int argc, char **argv)
                 goto done;
 
     rs_frame_ubo fu;
-    frame_ubo(&sc, &m, w, h, rsm, &fu);
+    rs_frame_fill(&sc, &m.params, w, h, &fu);
     st.frames = a.frames;
     st.ms = rs_calloc((size_t)a.frames * (size_t)m.n_passes, sizeof(double));
     /* With --frames N > 1 one uncounted warm-up frame comes first: the

@@ -51,4 +51,11 @@ typedef struct rs_material_ubo {
 _Static_assert(sizeof(rs_frame_ubo) == 352, "Frame block must match std140");
 _Static_assert(sizeof(rs_material_ubo) == 48, "Material block must match std140");
 
+typedef struct rs_scene rs_scene;
+typedef struct rs_variant rs_variant;
+/* The Frame block of a run: camera (aspect w/h) and light matrices, R =
+ * rsm.radius * W, k = (D/W) tan(light_angle/2), one RSM texel, the scene's
+ * ambient scale, sizes. Used by the runtime and by the CPU reference. */
+void rs_frame_fill(const rs_scene *s, const rs_variant *v, int w, int h, rs_frame_ubo *f);
+
 #endif
