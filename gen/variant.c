@@ -719,20 +719,6 @@ cJSON *rs_variant_to_json(const rs_variant *v)
     return o;
 }
 
-/* The float whose rs_fmt_float text parses (as double, the way cJSON reads
- * numbers) to D: the float we wrote, even where (float)D would round twice. */
-static float float_from_json_double(double d)
-{
-    float f0 = (float)d;
-    float cand[3] = {f0, nextafterf(f0, -INFINITY), nextafterf(f0, INFINITY)};
-    for (int i = 0; i < 3; i++) {
-        char t[32];
-        if (isfinite(cand[i]) && strtod(rs_fmt_float(t, cand[i]), NULL) == d)
-            return cand[i];
-    }
-    return f0;
-}
-
 int rs_variant_from_json(rs_variant *v, const cJSON *obj, const char *origin)
 {
     char err[2048];
@@ -792,7 +778,7 @@ int rs_variant_from_json(rs_variant *v, const cJSON *obj, const char *origin)
                 }
                 f = strtof(it->valuestring, NULL);
             } else if (cJSON_IsNumber(it)) {
-                f = float_from_json_double(it->valuedouble);
+                f = rs_float_from_text_double(it->valuedouble);
             } else {
                 rc = fail(err, sizeof err, origin, p, shown, "not a number");
                 break;

@@ -107,21 +107,6 @@ static int get_bool(const cJSON *o, const char *key, int *out)
     return RS_OK;
 }
 
-/* The float whose shortest text reads back as D (see rs_fmt_float). */
-static float json_float(double d)
-{
-    if (!(fabs(d) <= 3.4028234663852886e38))
-        return d > 0 ? INFINITY : -INFINITY;
-    float f0 = (float)d;
-    float cand[3] = {f0, nextafterf(f0, -INFINITY), nextafterf(f0, INFINITY)};
-    for (int i = 0; i < 3; i++) {
-        char t[32];
-        if (isfinite(cand[i]) && strtod(rs_fmt_float(t, cand[i]), NULL) == d)
-            return cand[i];
-    }
-    return f0;
-}
-
 /* Reads a numeric array of exactly N entries into a malloc'd float array. */
 static int get_floats(const loader *L, const cJSON *o, const char *key, int n, float **out, const char *ctx)
 {
@@ -142,7 +127,7 @@ static int get_floats(const loader *L, const cJSON *o, const char *key, int n, f
             rs_error("%s: %s.%s[%d]: not a number", L->mpath, ctx, key, i);
             return RS_ERR;
         }
-        a[i++] = json_float(it->valuedouble);
+        a[i++] = rs_float_from_text_double(it->valuedouble);
     }
     *out = a;
     return RS_OK;
@@ -339,7 +324,7 @@ static int load_pass(const loader *L, rt_manifest *m, const cJSON *po, int index
         }
         for (int c = 0; c < 4; c++) {
             const cJSON *v = cJSON_GetArrayItem(cl, c);
-            a->clear[c] = cJSON_IsNumber(v) ? json_float(v->valuedouble) : 0.0f;
+            a->clear[c] = cJSON_IsNumber(v) ? rs_float_from_text_double(v->valuedouble) : 0.0f;
         }
         p->n_outputs++;
     }

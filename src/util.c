@@ -569,6 +569,20 @@ char *rs_fmt_float(char buf[32], float f)
     return buf;
 }
 
+float rs_float_from_text_double(double d)
+{
+    if (!(fabs(d) <= 3.4028234663852886e38))
+        return d > 0 ? INFINITY : -INFINITY;
+    float f0 = (float)d;
+    float cand[3] = {f0, nextafterf(f0, -INFINITY), nextafterf(f0, INFINITY)};
+    for (int i = 0; i < 3; i++) {
+        char t[32];
+        if (isfinite(cand[i]) && strtod(rs_fmt_float(t, cand[i]), NULL) == d)
+            return cand[i];
+    }
+    return f0;
+}
+
 int rs_parse_double(const char *s, double *out)
 {
     if (!s)

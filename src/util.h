@@ -90,6 +90,10 @@ uint16_t rs_float_to_half(float f);
  * or an exponent so GLSL reads it as a float literal ("1.0", "0.1", "1e-05").
  * Non-finite values assert. Returns buf. */
 char *rs_fmt_float(char buf[32], float f);
+/* The float whose rs_fmt_float text parses (as a double, the way cJSON reads
+ * numbers) to D: the float that was written, even where (float)D would round
+ * twice. Beyond the float range: +-infinity. */
+float rs_float_from_text_double(double d);
 
 /* Strict number parsing of a whole token (leading/trailing blanks allowed).
  * Return 0 on success, nonzero if not a finite number / not an integer /
