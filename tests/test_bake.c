@@ -48,30 +48,11 @@ static char *data_path(const char *name)
     return rs_path_join(datadir, name);
 }
 
-static int saved_fd = -1;
-static char cap_path[300];
+#include "capture.h"
 
 static void capture_begin(void)
 {
-    rs_error_reset();
-    fflush(stderr);
-    snprintf(cap_path, sizeof cap_path, "%s/stderr.txt", tmpdir);
-    int fd = open(cap_path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    assert_true(fd >= 0);
-    saved_fd = dup(2);
-    dup2(fd, 2);
-    close(fd);
-}
-
-static char *capture_end(void)
-{
-    fflush(stderr);
-    dup2(saved_fd, 2);
-    close(saved_fd);
-    size_t len;
-    char *s = rs_read_file(cap_path, &len);
-    assert_non_null(s);
-    return s;
+    capture_begin_in(tmpdir);
 }
 
 static void check_inside(const rs_pointset *ps)

@@ -56,30 +56,11 @@ static char *tmp_file(const char *name, const char *text)
 }
 
 /* stderr capture, so the one-line error rule is checked on the real text */
-static int g_saved_fd = -1;
-static char g_cap_path[300];
+#include "capture.h"
 
 static void capture_begin(void)
 {
-    fflush(stderr);
-    snprintf(g_cap_path, sizeof g_cap_path, "%s/stderr.txt", g_tmp);
-    int fd = open(g_cap_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    assert_true(fd >= 0);
-    g_saved_fd = dup(2);
-    dup2(fd, 2);
-    close(fd);
-    rs_error_reset();
-}
-
-static char *capture_end(void)
-{
-    fflush(stderr);
-    dup2(g_saved_fd, 2);
-    close(g_saved_fd);
-    g_saved_fd = -1;
-    char *s = rs_read_file(g_cap_path, NULL);
-    assert_non_null(s);
-    return s;
+    capture_begin_in(g_tmp);
 }
 
 static int count_lines(const char *s)
