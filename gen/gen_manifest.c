@@ -381,9 +381,11 @@ char *gen_manifest_text(const gen_manifest_desc *d)
     cJSON_AddItemToObject(
         un, "Frame",
         block_json("Frame", "frame", RS_BINDING_FRAME, 352, frame_members, (int)RS_COUNT(frame_members)));
-    cJSON_AddItemToObject(un, "Material",
-                          block_json("Material", "material", RS_BINDING_MATERIAL, 48, material_members,
-                                     (int)RS_COUNT(material_members)));
+    cJSON *mat = block_json("Material", "material", RS_BINDING_MATERIAL, 48, material_members,
+                            (int)RS_COUNT(material_members));
+    /* In the Vulkan SPIR-V the same block is push constants (templates/common.glsl). */
+    cJSON_AddStringToObject(mat, "vulkan", "push_constant");
+    cJSON_AddItemToObject(un, "Material", mat);
     cJSON *bind = cJSON_AddArrayToObject(root, "bindings");
     cJSON_AddItemToArray(bind, binding_json(RS_BINDING_FRAME, "Frame", "uniform_block"));
     cJSON_AddItemToArray(bind, binding_json(RS_BINDING_MATERIAL, "Material", "uniform_block"));

@@ -681,22 +681,15 @@ static int make_scene_resources(rt_device *d)
         memcpy(d->ibo.map, s->indices, (size_t)ib);
     }
 
-    /* Materials at the device's dynamic-offset alignment, plus GL's grey
-     * default slot for draws without a valid material. */
-    VkDeviceSize align = d->props.limits.minUniformBufferOffsetAlignment;
-    if (align < 1)
-        align = 1;
-    d->mat_stride = (sizeof(rs_material_ubo) + align - 1) / align * align;
+    /* Materials, plus GL's grey default slot for draws without a valid
+     * material. On Vulkan the Material block is a push-constant block
+     * (templates/common.glsl): each draw pushes its 48 bytes, because
+     * lavapipe pays about 1 ms per vkCmdBindDescriptorSets at 512 x 512
+     * (docs/PERF.md), so sets are only rebound when the texture changes. */
     d->n_mat_slots = s->n_mats + 1;
-    if (buffer_create(d, ctx, d->mat_stride * (VkDeviceSize)d->n_mat_slots,
-                      VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, &d->mat_ubo))
-        return RS_ERR;
-    memset(d->mat_ubo.map, 0, (size_t)d->mat_ubo.size);
-    for (int i = 0; i < d->n_mat_slots; i++) {
-        rs_material_ubo u;
-        rt_material_ubo_fill(s, i, &u);
-        memcpy((unsigned char *)d->mat_ubo.map + (size_t)i * (size_t)d->mat_stride, &u, sizeof u);
-    }
+    d->mat_data = rs_calloc((size_t)d->n_mat_slots, sizeof *d->mat_data);
+    for (int i = 0; i < d->n_mat_slots; i++)
+        rt_material_ubo_fill(s, i, &d->mat_data[i]);
 
     if (buffer_create(d, ctx, sizeof(rs_frame_ubo), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT,
                       VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, &d->frame_ubo))
@@ -781,7 +774,8 @@ static void vk_destroy(rt_device *d)
         image_destroy(d, &d->white);
         buffer_destroy(d, &d->vbo);
         buffer_destroy(d, &d->ibo);
-        buffer_destroy(d, &d->mat_ubo);
+        free(d->mat_data);
+        d->mat_data = NULL;
         buffer_destroy(d, &d->frame_ubo);
         buffer_destroy(d, &d->params);
         buffer_destroy(d, &d->staging);

@@ -42,7 +42,7 @@
     X(vkCmdResetQueryPool) X(vkCmdWriteTimestamp)                                              \
     X(vkCmdBeginRenderPass) X(vkCmdEndRenderPass) X(vkCmdBindPipeline)                         \
     X(vkCmdBindDescriptorSets) X(vkCmdBindVertexBuffers) X(vkCmdBindIndexBuffer)               \
-    X(vkCmdDraw) X(vkCmdDrawIndexed) X(vkCmdPipelineBarrier)                                   \
+    X(vkCmdDraw) X(vkCmdDrawIndexed) X(vkCmdPipelineBarrier) X(vkCmdPushConstants)                                   \
     X(vkCmdCopyImageToBuffer) X(vkCmdCopyBufferToImage)                                        \
     X(vkCmdClearColorImage) X(vkCmdClearDepthStencilImage)
 // clang-format on
@@ -116,9 +116,9 @@ struct rt_device {
     VkQueryPool qpool; /* 2 timestamps per pass, or null when timestampValidBits = 0 */
     int recorded_first;
 
-    vk_buffer vbo, ibo, mat_ubo, frame_ubo, params, staging;
-    VkDeviceSize mat_stride;
-    int n_mat_slots; /* n_mats + 1 (grey default) */
+    vk_buffer vbo, ibo, frame_ubo, params, staging;
+    rs_material_ubo *mat_data; /* pushed per draw (push-constant Material block) */
+    int n_mat_slots;           /* n_mats + 1 (grey default) */
     vk_image *tex;
     int n_tex;
     vk_image white;

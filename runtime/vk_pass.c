@@ -221,6 +221,9 @@ static int make_render_pass(rt_device *d, const char *ctx, int pi)
     return RS_OK;
 }
 
+/* The Material block of the scene passes: a push-constant block on Vulkan. */
+static const VkPushConstantRange material_range = {VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(rs_material_ubo)};
+
 static int make_layout(rt_device *d, const char *ctx, int pi)
 {
     const rt_pass_desc *p = &d->m->passes[pi];
@@ -230,8 +233,6 @@ static int make_layout(rt_device *d, const char *ctx, int pi)
     const VkShaderStageFlags st = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
     b[n++] = (VkDescriptorSetLayoutBinding){RS_BINDING_FRAME, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, st, NULL};
     if (uses_material(p)) {
-        b[n++] = (VkDescriptorSetLayoutBinding){RS_BINDING_MATERIAL,
-                                                VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC, 1, st, NULL};
         b[n++] = (VkDescriptorSetLayoutBinding){RS_BINDING_ALBEDO, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
                                                 1, VK_SHADER_STAGE_FRAGMENT_BIT, NULL};
     }
@@ -252,6 +253,8 @@ static int make_layout(rt_device *d, const char *ctx, int pi)
         .sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO,
         .setLayoutCount = 1,
         .pSetLayouts = &vp->dsl,
+        .pushConstantRangeCount = uses_material(p) ? 1u : 0u,
+        .pPushConstantRanges = &material_range,
     };
     VK_TRY(d, ctx, d->vkCreatePipelineLayout(d->dev, &pli, NULL, &vp->layout));
     return RS_OK;
@@ -408,22 +411,19 @@ static int clear_attachments(rt_device *d)
 static int make_sets(rt_device *d)
 {
     const rt_manifest *m = d->m;
-    uint32_t n_sets = 0, n_ubo = 0, n_dyn = 0, n_img = 0, n_ssbo = 0;
+    uint32_t n_sets = 0, n_ubo = 0, n_img = 0, n_ssbo = 0;
     for (int i = 0; i < m->n_passes; i++) {
         const rt_pass_desc *p = &m->passes[i];
         uint32_t k = uses_material(p) ? (uint32_t)d->n_tex + 1u : 1u;
         d->pass[i].n_sets = (int)k;
         n_sets += k;
         n_ubo += k;
-        n_dyn += uses_material(p) ? k : 0;
         n_img += k * ((uses_material(p) ? 1u : 0u) + (uint32_t)p->n_inputs);
         n_ssbo += p->uses_params ? k : 0;
     }
     VkDescriptorPoolSize sizes[4];
     uint32_t ns = 0;
     sizes[ns++] = (VkDescriptorPoolSize){VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, n_ubo};
-    if (n_dyn)
-        sizes[ns++] = (VkDescriptorPoolSize){VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC, n_dyn};
     if (n_img)
         sizes[ns++] = (VkDescriptorPoolSize){VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, n_img};
     if (n_ssbo)
@@ -471,13 +471,6 @@ static int make_sets(rt_device *d)
                                              .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
                                              .pBufferInfo = &bi[nb++]};
             if (uses_material(p)) {
-                bi[nb] = (VkDescriptorBufferInfo){d->mat_ubo.buf, 0, sizeof(rs_material_ubo)};
-                w[nw++] = (VkWriteDescriptorSet){.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET,
-                                                 .dstSet = set,
-                                                 .dstBinding = RS_BINDING_MATERIAL,
-                                                 .descriptorCount = 1,
-                                                 .descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER_DYNAMIC,
-                                                 .pBufferInfo = &bi[nb++]};
                 const vk_image *t = k < d->n_tex ? &d->tex[k] : &d->white;
                 ii[nimg] =
                     (VkDescriptorImageInfo){d->smp_albedo, t->view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
@@ -608,6 +601,7 @@ int rt_vk_record(rt_device *d, int first_pass)
             if (!uses_material(p))
                 d->vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->layout, 0, 1,
                                            &vp->sets[0], 0, NULL);
+            int bound = -1; /* the set bound now: rebinding costs lavapipe ~1 ms a draw */
             for (int k = 0; k < s->n_draws; k++) {
                 const rs_draw *dr = &s->draws[k];
                 if (dr->index_count == 0 || (uint64_t)dr->first_index + dr->index_count > s->n_indices)
@@ -616,9 +610,13 @@ int rt_vk_record(rt_device *d, int first_pass)
                     int mi = dr->material >= 0 && dr->material < s->n_mats ? dr->material : s->n_mats;
                     int t = mi < s->n_mats ? s->mats[mi].texture : -1;
                     int set = t >= 0 && t < d->n_tex ? t : d->n_tex;
-                    uint32_t off = (uint32_t)((VkDeviceSize)mi * d->mat_stride);
-                    d->vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->layout, 0, 1,
-                                               &vp->sets[set], 1, &off);
+                    if (set != bound) {
+                        d->vkCmdBindDescriptorSets(cb, VK_PIPELINE_BIND_POINT_GRAPHICS, vp->layout, 0, 1,
+                                                   &vp->sets[set], 0, NULL);
+                        bound = set;
+                    }
+                    d->vkCmdPushConstants(cb, vp->layout, material_range.stageFlags, 0, material_range.size,
+                                          &d->mat_data[mi]);
                 }
                 d->vkCmdDrawIndexed(cb, dr->index_count, 1, dr->first_index, 0, 0);
             }

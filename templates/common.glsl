@@ -18,7 +18,15 @@ layout(std140, binding = 0) uniform Frame {
 #define USES_MATERIAL 0
 #endif
 #if USES_MATERIAL
+// glslang defines VULKAN when it compiles for Vulkan: there the Material
+// block is a push-constant block (same 48-byte layout; the runtime pushes it
+// per draw instead of a new descriptor set, which costs lavapipe ~1 ms
+// a draw). OpenGL (GLSL and GL SPIR-V) keeps the std140 uniform block.
+#ifdef VULKAN
+layout(push_constant, std430) uniform Material {
+#else
 layout(std140, binding = 1) uniform Material {
+#endif
     vec4 kd; // rgb diffuse, a = 1 if albedo_tex is used
     vec4 ks; // rgb specular, a = shininess
     vec4 ke; // rgb emissive
