@@ -116,6 +116,18 @@ rt_size_kind gen_pass_size(int pass, const rs_variant *v)
     return gen_passes[pass].size;
 }
 
+rt_format gen_output_format(int pass, int output, const rs_variant *v)
+{
+    const gen_pass_info *pi = &gen_passes[pass];
+    const char *name = pi->outputs[output].name;
+    int is_scene = pi->draw != RT_DRAW_FULLSCREEN;
+    if (is_scene && !strcmp(name, "position"))
+        return v->att_position == RS_ATT_RGBA16F ? RT_FMT_RGBA16F : RT_FMT_RGBA32F;
+    if (is_scene && !strcmp(name, "lightpos"))
+        return v->att_lightpos == RS_ATT_RGBA16F ? RT_FMT_RGBA16F : RT_FMT_RGBA32F;
+    return pi->outputs[output].format;
+}
+
 /* ---- Params buffer (dynamic mode) --------------------------------------- */
 
 const gen_params_field gen_params_fields[] = {
@@ -416,7 +428,7 @@ char *gen_manifest_text(const gen_manifest_desc *d)
         for (int i = 0; i < pi->n_outputs; i++) {
             cJSON *e = cJSON_CreateObject();
             cJSON_AddStringToObject(e, "name", pi->outputs[i].name);
-            cJSON_AddStringToObject(e, "format", rt_format_name(pi->outputs[i].format));
+            cJSON_AddStringToObject(e, "format", rt_format_name(gen_output_format(p, i, d->variant)));
             cJSON_AddItemToObject(e, "clear", float_array(pi->outputs[i].clear, 4));
             cJSON_AddItemToArray(outs, e);
         }

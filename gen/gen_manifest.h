@@ -48,6 +48,10 @@ extern const gen_pass_info gen_passes[GEN_N_PASSES];
 /* Size kind of pass P for variant V: gen_passes[P].size, except the ssao
  * pass at ssao.scale 0.5 / 0.25 (screen_half / screen_quarter). */
 rt_size_kind gen_pass_size(int pass, const rs_variant *v);
+/* Format of output OUTPUT of pass P for variant V: the table's, except the
+ * scene passes' position (attachments.position) and lightpos
+ * (attachments.lightpos), which may be rgba16f. */
+rt_format gen_output_format(int pass, int output, const rs_variant *v);
 /* Every template file, in hashing order (NULL-terminated). */
 extern const char *const gen_template_files[];
 

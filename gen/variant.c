@@ -5,6 +5,8 @@
  * Limits (a bracket includes the end, a parenthesis excludes it):
  *
  *   key                     type   default  range
+ *   attachments.lightpos    enum   rgba32f  rgba32f|rgba16f  gbuffer.lightpos format
+ *   attachments.position    enum   rgba32f  rgba32f|rgba16f  gbuffer/rsm position format
  *   blur.size               int    4        1..15
  *   lighting.ambient        float  0.3      [0, 1000]
  *   pcss.bias_min           float  0.0015   [0, 1]        light-depth units
@@ -67,9 +69,11 @@ typedef struct param {
 
 static const char *const weighting_names[] = {"paper", "uniform", NULL};
 static const char *const pcss_mode_names[] = {"pcss", "pcf", "hard", "off", NULL};
+static const char *const att_format_names[] = {"rgba32f", "rgba16f", NULL};
 
 _Static_assert(sizeof(rs_weighting) == sizeof(int), "enum size");
 _Static_assert(sizeof(rs_pcss_mode) == sizeof(int), "enum size");
+_Static_assert(sizeof(rs_att_format) == sizeof(int), "enum size");
 
 #define OFF(f) offsetof(rs_variant, f)
 #define SEED_MAX 4294967295.0
@@ -77,6 +81,8 @@ _Static_assert(sizeof(rs_pcss_mode) == sizeof(int), "enum size");
 /* Sorted by key (strcmp): the JSON object and the canonical text follow
  * this order; tests check it stays sorted. */
 static const param params[] = {
+    {"attachments.lightpos", T_ENUM, OFF(att_lightpos), RS_ATT_RGBA32F, 0, 0, 0, 0, att_format_names},
+    {"attachments.position", T_ENUM, OFF(att_position), RS_ATT_RGBA32F, 0, 0, 0, 0, att_format_names},
     {"blur.size", T_INT, OFF(blur_size), 4, 1, 15, 0, 0, NULL},
     {"lighting.ambient", T_FLOAT, OFF(lighting_ambient), 0.3, 0, 1000, 0, 0, NULL},
     {"pcss.bias_min", T_FLOAT, OFF(pcss_bias_min), 0.0015, 0, 1, 0, 0, NULL},
@@ -741,6 +747,11 @@ int rs_variant_from_json(rs_variant *v, const cJSON *obj, const char *origin)
         if (!it && is_choice_param(p)) {
             /* manifests written before ssao.scale existed: full resolution */
             tmp.ssao_scale = 1.0f;
+            continue;
+        }
+        if (!it && strncmp(p->key, "attachments.", 12) == 0) {
+            /* written before the attachments.* keys existed: the default formats */
+            put_int(&tmp, p, (int)p->def);
             continue;
         }
         if (!it) {

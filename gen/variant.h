@@ -27,6 +27,8 @@
 
 typedef enum { RS_WEIGHT_PAPER = 0, RS_WEIGHT_UNIFORM = 1 } rs_weighting;
 typedef enum { RS_PCSS_PCSS = 0, RS_PCSS_PCF = 1, RS_PCSS_HARD = 2, RS_PCSS_OFF = 3 } rs_pcss_mode;
+/* attachments.*: the format of a 4-channel attachment (docs/PERF.md §6). */
+typedef enum { RS_ATT_RGBA32F = 0, RS_ATT_RGBA16F = 1 } rs_att_format;
 
 typedef struct rs_variant {
     /* rsm.* */
@@ -61,6 +63,9 @@ typedef struct rs_variant {
     uint32_t ssao_seed; /* ssao.seed, 3 */
     float ssao_scale;   /* ssao.scale, 1.0: ssao pass at ceil(w*scale) x ceil(h*scale);
                            0.25, 0.5 or 1 (rs_variant_from_json: missing = 1) */
+    /* attachments.* (structural, both modes; rs_variant_from_json: missing = default) */
+    rs_att_format att_position; /* attachments.position: gbuffer.position and rsm.position, rgba32f */
+    rs_att_format att_lightpos; /* attachments.lightpos: gbuffer.lightpos, rgba32f */
     /* blur.* / lighting.* */
     int blur_size;          /* blur.size, 4 */
     float lighting_ambient; /* lighting.ambient, 0.3 */

@@ -163,7 +163,9 @@ static void test_keys_sorted_and_complete(void **state)
                                        "ssao.seed",
                                        "ssao.scale",
                                        "blur.size",
-                                       "lighting.ambient"};
+                                       "lighting.ambient",
+                                       "attachments.position",
+                                       "attachments.lightpos"};
     const char *const *k = rs_variant_keys();
     int n = 0;
     for (; k[n]; n++)
@@ -385,7 +387,8 @@ static void test_json_round_trip(void **state)
     assert_non_null(strstr(text, "\"ssao.enabled\":false,"));
     assert_non_null(strstr(text, "\"pcss.mode\":\"off\","));
     assert_non_null(strstr(text, "\"ssao.seed\":4000000000}"));
-    assert_true(strncmp(text, "{\"blur.size\":4,", 15) == 0); /* sorted */
+    /* sorted */
+    assert_true(strncmp(text, "{\"attachments.lightpos\":\"rgba32f\",\"attachments.position\":\"rgba32f\",\"blur.size\":4,", 81) == 0);
 
     /* printed and parsed back */
     cJSON *parsed = cJSON_Parse(text);
@@ -489,7 +492,8 @@ static void test_canonical(void **state)
     char *a = rs_variant_canonical(&v);
     char *b = rs_variant_canonical(&v);
     assert_string_equal(a, b);
-    assert_true(strncmp(a, "blur.size=4\nlighting.ambient=0.3\n", 33) == 0);
+    const char *head = "attachments.lightpos=rgba32f\nattachments.position=rgba32f\nblur.size=4\nlighting.ambient=0.3\n";
+    assert_true(strncmp(a, head, strlen(head)) == 0);
     assert_non_null(strstr(a, "\nrsm.samples=151\n"));
     assert_non_null(strstr(a, "\nrsm.radius=0.09\n"));
     assert_non_null(strstr(a, "\nrsm.weighting=paper\n"));
@@ -498,7 +502,7 @@ static void test_canonical(void **state)
     int lines = 0;
     for (const char *c = a; *c; c++)
         lines += *c == '\n';
-    assert_int_equal(lines, 29);
+    assert_int_equal(lines, 31);
     assert_int_equal(rs_variant_set_kv(&v, "rsm.samples=150", NULL), RS_OK);
     char *c = rs_variant_canonical(&v);
     assert_string_not_equal(a, c);

@@ -60,3 +60,57 @@ for sc in 0.5 0.25; do
         fi
     fi
 done
+
+# attachments.position / attachments.lightpos = rgba16f (docs/PERF.md §6):
+# the manifest carries the format, both backends render with it, the CPU
+# reference still agrees, and against the rgba32f default the rounding shows
+# in the position attachments while the lit image stays within tolerance.
+check_err "attachments.position=rgba8 rejected" \
+    "attachments.position=rgba8: unknown value, want rgba32f|rgba16f" \
+    "$RSMC" gen --no-cache --set attachments.position=rgba8 -o "$T/badfmt"
+check "bad attachments.position leaves no DIR" test ! -e "$T/badfmt"
+printf '[attachments]\nposition = rgba16f\nlightpos = rgba16f\n' >"$T/half.ini"
+check_exit "gen attachments from an INI" 0 "$RSMC" gen --no-cache "$T/half.ini" --set rsm.size=128 -o "$T/fmt-all"
+check_exit "gen attachments.position=rgba16f" 0 \
+    "$RSMC" gen --no-cache --set attachments.position=rgba16f --set rsm.size=128 -o "$T/fmt-pos"
+[ -d "$T/sh1" ] || "$RSMC" gen --no-cache --set rsm.size=128 -o "$T/sh1" >/dev/null
+# the format that follows an output's "name" line in manifest.json
+fmt_of() { grep -A1 "\"name\":	\"$2\"" "$1/manifest.json" | sed -n 's/.*"format":	"\(.*\)",*/\1/p' | tr '\n' ' '; }
+got=$(fmt_of "$T/fmt-pos" position)
+if [ "$got" = "rgba16f rgba16f " ]; then ok "manifest: rsm and gbuffer position rgba16f"
+else notok "manifest: rsm and gbuffer position rgba16f (got '$got')"; fi
+got=$(fmt_of "$T/fmt-pos" lightpos)
+if [ "$got" = "rgba32f " ]; then ok "manifest: lightpos stays rgba32f"; else notok "manifest: lightpos stays rgba32f (got '$got')"; fi
+got=$(fmt_of "$T/fmt-all" lightpos)
+if [ "$got" = "rgba16f " ]; then ok "manifest: lightpos rgba16f from [attachments]"
+else notok "manifest: lightpos rgba16f from [attachments] (got '$got')"; fi
+got=$(fmt_of "$T/sh1" position)
+if [ "$got" = "rgba32f rgba32f " ]; then ok "manifest: position rgba32f by default"
+else notok "manifest: position rgba32f by default (got '$got')"; fi
+# the attachment_bytes figure of run.json
+att_bytes() { sed -n 's/.*"attachment_bytes":[[:space:]]*\([0-9]*\).*/\1/p' "$1/run.json"; }
+for be in gl vk; do
+    check_exit "run $be position=rgba16f" 0 "$RSMC" run --shaders "$T/fmt-pos" --backend $be "$SCENE" -W $W -H $H -o "$T/fp-$be"
+    [ -d "$T/f32-$be" ] || "$RSMC" run --shaders "$T/sh1" --backend $be "$SCENE" -W $W -H $H -o "$T/f32-$be" >/dev/null 2>&1
+    "$RSMC" ref "$T/fp-$be" >"$T/ref.out" 2>&1
+    rc=$?
+    if [ $rc -eq 0 ] && grep -q "ref: ssao PASS .* blur PASS .* lighting PASS" "$T/ref.out"; then
+        ok "ref passes on $be position=rgba16f"
+    else notok "ref passes on $be position=rgba16f (exit $rc: $(tail -1 "$T/ref.out"))"; fi
+    a=$(att_bytes "$T/f32-$be") b=$(att_bytes "$T/fp-$be")
+    # two rgba32f attachments become rgba16f: 8 bytes a texel less on the
+    # screen (70 x 45) and on the 128 x 128 RSM
+    if [ -n "$a" ] && [ -n "$b" ] && [ $((a - b)) -eq $((8 * W * H + 8 * 128 * 128)) ]; then
+        ok "$be: attachment_bytes drop by the two positions' halves"
+    else notok "$be: attachment_bytes drop by the two positions' halves ($a -> $b)"; fi
+    "$RSMC" diff "$T/f32-$be" "$T/fp-$be" >"$T/fdiff.out" 2>&1
+    # columns: pass attachment max_abs ...; the rounding is visible in the
+    # positions (0 < max abs < 2^-9, the half spacing at |x| < 2) and the
+    # lit image is within its tolerance
+    if awk '$1 == "gbuffer" && $2 == "position" { ok = $3 > 0 && $3 < 0.002 } END { exit !ok }' "$T/fdiff.out"; then
+        ok "$be: gbuffer.position rounded to half (0 < max abs < 0.002)"
+    else notok "$be: gbuffer.position rounded to half ($(grep '^gbuffer *position' "$T/fdiff.out"))"; fi
+    if grep -qE '^lighting +color .* PASS$' "$T/fdiff.out"; then ok "$be: lighting within tolerance of rgba32f"
+    else notok "$be: lighting within tolerance of rgba32f ($(grep '^lighting' "$T/fdiff.out"))"; fi
+done
+check_exit "diff gl vk position=rgba16f" 0 "$RSMC" diff "$T/fp-gl" "$T/fp-vk"
