@@ -6,6 +6,7 @@
  * images), then act (create the device, render N frames, read back every
  * attachment of every pass, write EXRs, previews, overview and run.json). */
 #include <cjson/cJSON.h>
+#include <malloc.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -412,9 +413,24 @@ static int check_memory(const run_args *a, const rt_manifest *m, int w, int h, i
     return RS_OK;
 }
 
+/* llvmpipe and lavapipe allocate their binning memory afresh every frame
+ * and free it at the end; glibc then trims the heap top back to the OS, so
+ * the next frame page-faults every page in again. On this machine's VM
+ * that doubled or tripled the scene passes of large meshes (bunny, 512 x
+ * 512: gl rsm 116 -> 38 ms, vk gbuffer 100 -> 27 ms; docs/PERF.md §8).
+ * Keeping freed memory in the process costs nothing here: the peak is the
+ * same. A no-op under ASan (which brings its own allocator). */
+static void keep_freed_heap(void)
+{
+#ifdef M_TRIM_THRESHOLD
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
+}
+
 int run_main(int argc, char **argv)
 {
     double t0 = rs_now();
+    keep_freed_heap();
     run_args a;
     if (parse_args(argc, argv, &a) != RS_OK)
         return RS_EXIT_BAD_INPUT;

@@ -448,13 +448,21 @@ int bench_main(int argc, char **argv)
     /* 1. image size per backend */
     rs_buf_puts(&b.md, "## Per pass by backend and image size (Cornell box, seed variant)\n\n");
     md_run_header(&b, "backend, size");
+    /* Sizes outer, backends inner, so that a change in the machine's load
+     * falls on every backend alike; the table is then written per backend. */
+    cJSON *size_runs[RS_COUNT(backends)][4];
+    for (int s = 0; s < nsizes; s++)
+        for (size_t be = 0; be < RS_COUNT(backends); be++) {
+            char tag[64];
+            snprintf(tag, sizeof tag, "%s-%d", backends[be], sizes[s]);
+            size_runs[be][s] = run_once(&b, seed, backends[be], cornell, sizes[s], tag);
+        }
+    cJSON *fits = cJSON_AddArrayToObject(b.root, "fit_pixels");
     for (size_t be = 0; be < RS_COUNT(backends); be++) {
         double px[4], ms[4];
         int np = 0;
         for (int s = 0; s < nsizes; s++) {
-            char tag[64];
-            snprintf(tag, sizeof tag, "%s-%d", backends[be], sizes[s]);
-            cJSON *r = run_once(&b, seed, backends[be], cornell, sizes[s], tag);
+            cJSON *r = size_runs[be][s];
             if (r && !(info_done & (1 << be))) {
                 /* device strings per backend, as run.json records them */
                 const char *keys[] = {"api", "renderer", "version", "driver_name", "driver_info"};
@@ -491,7 +499,7 @@ int bench_main(int argc, char **argv)
             cJSON_AddNumberToObject(f, "a", a);
             cJSON_AddNumberToObject(f, "b_per_megapixel", k * 1e6);
             cJSON_AddNumberToObject(f, "relative_rms_residual", res);
-            cJSON_AddItemToArray(cJSON_AddArrayToObject(b.root, "fit_pixels"), f);
+            cJSON_AddItemToArray(fits, f);
             rs_buf_printf(&b.md, "| fit %s: %.2f ms + %.2f ms/Mpixel (residual %.1f%%) | | | | | | |\n",
                           backends[be], a, k * 1e6, res * 100);
         }
