@@ -254,6 +254,22 @@ static double pass_ms(const cJSON *run, const char *pass)
     return NAN;
 }
 
+/* Index of the run (of N, NULLs skipped) with the median time of PASS; -1 if none. */
+static int median_run(cJSON *const *runs, int n, const char *pass)
+{
+    int idx[8], m = 0;
+    for (int i = 0; i < n && m < 8; i++)
+        if (runs[i])
+            idx[m++] = i;
+    for (int i = 1; i < m; i++) /* insertion sort by the pass time */
+        for (int j = i; j > 0 && pass_ms(runs[idx[j]], pass) < pass_ms(runs[idx[j - 1]], pass); j--) {
+            int t = idx[j];
+            idx[j] = idx[j - 1];
+            idx[j - 1] = t;
+        }
+    return m ? idx[(m - 1) / 2] : -1;
+}
+
 static double frame_ms(const cJSON *run)
 {
     double t = 0;
@@ -508,15 +524,28 @@ int bench_main(int argc, char **argv)
 
     /* 2. baked vs dynamic */
     int sz = b.quick ? 64 : 512;
-    rs_buf_printf(&b.md, "## Baked vs --mode dynamic (%dx%d, Cornell box)\n\n", sz, sz);
+    /* BVD_ROUNDS alternating baked/dynamic runs per backend; each row is the
+     * run with the median lighting time of its mode, so one load spike on
+     * this shared machine cannot decide the ratio. */
+    enum { BVD_ROUNDS = 3 };
+    int rounds = b.quick ? 1 : BVD_ROUNDS;
+    rs_buf_printf(&b.md,
+                  "## Baked vs --mode dynamic (%dx%d, Cornell box; %d alternating runs each, the run with "
+                  "the median lighting time)\n\n",
+                  sz, sz, rounds);
     md_run_header(&b, "backend, mode");
     cJSON *bvd = cJSON_AddArrayToObject(b.root, "baked_vs_dynamic");
     for (size_t be = 0; be < RS_COUNT(backends); be++) {
-        char t1[64], t2[64];
-        snprintf(t1, sizeof t1, "%s-baked", backends[be]);
-        snprintf(t2, sizeof t2, "%s-dyn", backends[be]);
-        cJSON *r1 = run_once(&b, seed, backends[be], cornell, sz, t1);
-        cJSON *r2 = run_once(&b, dyn, backends[be], cornell, sz, t2);
+        cJSON *rb[BVD_ROUNDS] = {0}, *rd[BVD_ROUNDS] = {0};
+        for (int k = 0; k < rounds; k++) {
+            char t1[64], t2[64];
+            snprintf(t1, sizeof t1, "%s-baked-%d", backends[be], k);
+            snprintf(t2, sizeof t2, "%s-dyn-%d", backends[be], k);
+            rb[k] = run_once(&b, seed, backends[be], cornell, sz, t1);
+            rd[k] = run_once(&b, dyn, backends[be], cornell, sz, t2);
+        }
+        int i1 = median_run(rb, rounds, "lighting"), i2 = median_run(rd, rounds, "lighting");
+        cJSON *r1 = i1 >= 0 ? rb[i1] : NULL, *r2 = i2 >= 0 ? rd[i2] : NULL;
         char l1[64], l2[64];
         snprintf(l1, sizeof l1, "%s baked", backends[be]);
         snprintf(l2, sizeof l2, "%s dynamic", backends[be]);
@@ -532,8 +561,10 @@ int bench_main(int argc, char **argv)
         if (r1 && r2)
             rs_buf_printf(&b.md, "| %s speed-up of baked lighting | | | | | %.2fx | |\n", backends[be],
                           pass_ms(r2, "lighting") / pass_ms(r1, "lighting"));
-        cJSON_Delete(r1);
-        cJSON_Delete(r2);
+        for (int k = 0; k < rounds; k++) {
+            cJSON_Delete(rb[k]);
+            cJSON_Delete(rd[k]);
+        }
     }
     rs_buf_puts(&b.md, "\n");
 
