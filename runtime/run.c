@@ -417,7 +417,7 @@ static int check_memory(const run_args *a, const rt_manifest *m, int w, int h, i
  * and free it at the end; glibc then trims the heap top back to the OS, so
  * the next frame page-faults every page in again. On this machine's VM
  * that doubled or tripled the scene passes of large meshes (bunny, 512 x
- * 512: gl rsm 116 -> 38 ms, vk gbuffer 100 -> 27 ms; docs/PERF.md §8).
+ * 512: gl rsm 116 -> 38 ms, vk gbuffer 100 -> 27 ms; docs/PERF.md §7).
  * Keeping freed memory in the process costs nothing here: the peak is the
  * same. A no-op under ASan (which brings its own allocator). */
 static void keep_freed_heap(void)
