@@ -315,11 +315,15 @@ static int write_json(const char *dir, const run_args *a, const rt_manifest *m, 
         cJSON_AddStringToObject(pj, "name", p->name);
         if (i >= first_pass) {
             double mean, median;
-            for (int f = 0; f < st->frames; f++)
+            cJSON *frames = cJSON_CreateArray();
+            for (int f = 0; f < st->frames; f++) {
                 col[f] = st->ms[(size_t)f * (size_t)m->n_passes + (size_t)i];
+                cJSON_AddItemToArray(frames, cJSON_CreateNumber(col[f]));
+            }
             mean_median(col, st->frames, &mean, &median);
             cJSON_AddNumberToObject(pj, "gpu_ms_mean", mean);
             cJSON_AddNumberToObject(pj, "gpu_ms_median", median);
+            cJSON_AddItemToObject(pj, "gpu_ms_frames", frames); /* the timed frames, in order */
         } else {
             /* uploaded from --inputs-from, not rendered */
             cJSON_AddNullToObject(pj, "gpu_ms_mean");
@@ -414,16 +418,20 @@ static int check_memory(const run_args *a, const rt_manifest *m, int w, int h, i
 }
 
 /* llvmpipe and lavapipe allocate their binning memory afresh every frame
- * and free it at the end; glibc then trims the heap top back to the OS, so
- * the next frame page-faults every page in again. On this machine's VM
- * that doubled or tripled the scene passes of large meshes (bunny, 512 x
- * 512: gl rsm 116 -> 38 ms, vk gbuffer 100 -> 27 ms; docs/PERF.md §7).
- * Keeping freed memory in the process costs nothing here: the peak is the
- * same. A no-op under ASan (which brings its own allocator). */
+ * and free it at the end; glibc then gives it back to the OS (trimming the
+ * heap top, unmapping chunks above the mmap threshold, shrinking the
+ * per-thread arenas), so the next frame page-faults every page in again.
+ * On this machine's VM that doubled or tripled the scene passes of large
+ * meshes (docs/PERF.md §7). So: no trimming, chunks up to 32 MiB from the
+ * heap, one arena (the driver threads allocate little). Keeping freed
+ * memory costs nothing here: the peak is the same frame's memory. Called
+ * before any driver thread exists; a no-op under ASan (its own allocator). */
 static void keep_freed_heap(void)
 {
-#ifdef M_TRIM_THRESHOLD
+#if defined(M_TRIM_THRESHOLD) && defined(M_MMAP_THRESHOLD) && defined(M_ARENA_MAX)
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_ARENA_MAX, 1);
 #endif
 }
 

@@ -54,6 +54,11 @@ run_common_frames() {
     else
         notok "run $be --frames 3 reports per-pass times (exit $rc: $(head -c 300 "$T/frames.err"))"
     fi
+    # each pass lists its 3 timed frames (gpu_ms_frames), all positive
+    local n
+    n=$(tr -d ' \t\n' <"$T/frames-$be/run.json" | grep -oE '"gpu_ms_frames":\[[0-9.e+-]+,[0-9.e+-]+,[0-9.e+-]+\]' | grep -vcE '[[,]-|[[,]0[],]')
+    if [ "$n" -eq 5 ]; then ok "run $be: gpu_ms_frames has 3 positive times for each of 5 passes"
+    else notok "run $be: gpu_ms_frames has 3 positive times for each of 5 passes (got $n)"; fi
 }
 
 run_common_bad_inputs() {
