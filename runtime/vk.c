@@ -685,7 +685,7 @@ static int make_scene_resources(rt_device *d)
      * material. On Vulkan the Material block is a push-constant block
      * (templates/common.glsl): each draw pushes its 48 bytes, because
      * lavapipe pays about 1 ms per vkCmdBindDescriptorSets at 512 x 512
-     * (docs/PERF.md), so sets are only rebound when the texture changes. */
+     * (docs/PERF.md §5), so sets are only rebound when the texture changes. */
     d->n_mat_slots = s->n_mats + 1;
     d->mat_data = rs_calloc((size_t)d->n_mat_slots, sizeof *d->mat_data);
     for (int i = 0; i < d->n_mat_slots; i++)

@@ -42,7 +42,7 @@
     X(vkCmdResetQueryPool) X(vkCmdWriteTimestamp)                                              \
     X(vkCmdBeginRenderPass) X(vkCmdEndRenderPass) X(vkCmdBindPipeline)                         \
     X(vkCmdBindDescriptorSets) X(vkCmdBindVertexBuffers) X(vkCmdBindIndexBuffer)               \
-    X(vkCmdDraw) X(vkCmdDrawIndexed) X(vkCmdPipelineBarrier) X(vkCmdPushConstants)                                   \
+    X(vkCmdDraw) X(vkCmdDrawIndexed) X(vkCmdPipelineBarrier) X(vkCmdPushConstants)            \
     X(vkCmdCopyImageToBuffer) X(vkCmdCopyBufferToImage)                                        \
     X(vkCmdClearColorImage) X(vkCmdClearDepthStencilImage)
 // clang-format on

@@ -388,7 +388,10 @@ static void test_json_round_trip(void **state)
     assert_non_null(strstr(text, "\"pcss.mode\":\"off\","));
     assert_non_null(strstr(text, "\"ssao.seed\":4000000000}"));
     /* sorted */
-    assert_true(strncmp(text, "{\"attachments.lightpos\":\"rgba32f\",\"attachments.position\":\"rgba32f\",\"blur.size\":4,", 81) == 0);
+    assert_true(
+        strncmp(text,
+                "{\"attachments.lightpos\":\"rgba32f\",\"attachments.position\":\"rgba32f\",\"blur.size\":4,",
+                81) == 0);
 
     /* printed and parsed back */
     cJSON *parsed = cJSON_Parse(text);
@@ -492,7 +495,8 @@ static void test_canonical(void **state)
     char *a = rs_variant_canonical(&v);
     char *b = rs_variant_canonical(&v);
     assert_string_equal(a, b);
-    const char *head = "attachments.lightpos=rgba32f\nattachments.position=rgba32f\nblur.size=4\nlighting.ambient=0.3\n";
+    const char *head =
+        "attachments.lightpos=rgba32f\nattachments.position=rgba32f\nblur.size=4\nlighting.ambient=0.3\n";
     assert_true(strncmp(a, head, strlen(head)) == 0);
     assert_non_null(strstr(a, "\nrsm.samples=151\n"));
     assert_non_null(strstr(a, "\nrsm.radius=0.09\n"));
