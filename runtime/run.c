@@ -425,10 +425,17 @@ static int check_memory(const run_args *a, const rt_manifest *m, int w, int h, i
  * meshes (docs/PERF.md §7). So: no trimming, chunks up to 32 MiB from the
  * heap, one arena (the driver threads allocate little). Keeping freed
  * memory costs nothing here: the peak is the same frame's memory. Called
- * before any driver thread exists; a no-op under ASan (its own allocator). */
+ * before any driver thread exists; not under ASan (its own allocator). */
+#if defined(__SANITIZE_ADDRESS__)
+#define RS_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define RS_UNDER_ASAN 1
+#endif
+#endif
 static void keep_freed_heap(void)
 {
-#if defined(M_TRIM_THRESHOLD) && defined(M_MMAP_THRESHOLD) && defined(M_ARENA_MAX)
+#if !defined(RS_UNDER_ASAN) && defined(M_TRIM_THRESHOLD) && defined(M_MMAP_THRESHOLD) && defined(M_ARENA_MAX)
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
     mallopt(M_ARENA_MAX, 1);

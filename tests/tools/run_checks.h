@@ -412,6 +412,7 @@ static int rc_runs_identical(const char *run_a, const char *run_b, const char *c
             {
                 cJSON_DeleteItemFromObject(p, "gpu_ms_mean");
                 cJSON_DeleteItemFromObject(p, "gpu_ms_median");
+                cJSON_DeleteItemFromObject(p, "gpu_ms_frames");
             }
         }
         diffs += !cJSON_Compare(a, b, 1);
