@@ -63,10 +63,14 @@ asan:
 	@bash scripts/deps.sh
 	$(MAKE) BUILD=build-asan OPT=-O1 SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" test-asan-run
 
+# intercept_tls_get_addr=0: with it on, LeakSanitizer's stop-the-world
+# tracer crashed at exit ("Tracer caught signal 11", addr 0xe08) in some
+# builds of `rsmc run --backend gl` (it walks the driver threads' dynamic
+# TLS); the leak check itself still runs.
 test-asan-run: tests
 	@BUILD=$(BUILD) RSMC_ASAN=1 \
 	 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 \
-	 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0 \
+	 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/lsan.supp:print_suppressions=0:intercept_tls_get_addr=0 \
 	 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	 bash tests/run_tests.sh
 
