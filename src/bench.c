@@ -254,22 +254,6 @@ static double pass_ms(const cJSON *run, const char *pass)
     return NAN;
 }
 
-/* Index of the run (of N, NULLs skipped) with the median time of PASS; -1 if none. */
-static int median_run(cJSON *const *runs, int n, const char *pass)
-{
-    int idx[8], m = 0;
-    for (int i = 0; i < n && m < 8; i++)
-        if (runs[i])
-            idx[m++] = i;
-    for (int i = 1; i < m; i++) /* insertion sort by the pass time */
-        for (int j = i; j > 0 && pass_ms(runs[idx[j]], pass) < pass_ms(runs[idx[j - 1]], pass); j--) {
-            int t = idx[j];
-            idx[j] = idx[j - 1];
-            idx[j - 1] = t;
-        }
-    return m ? idx[(m - 1) / 2] : -1;
-}
-
 static double frame_ms(const cJSON *run)
 {
     double t = 0;
@@ -280,6 +264,45 @@ static double frame_ms(const cJSON *run)
 }
 
 static const char *PASSES[] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
+
+/* Index of the run (of N, NULLs skipped) with the median time of PASS (the
+ * whole frame for NULL); -1 if none. */
+static int median_run(cJSON *const *runs, int n, const char *pass)
+{
+    int idx[8], m = 0;
+    double t[8];
+    for (int i = 0; i < n && m < 8; i++)
+        if (runs[i]) {
+            t[m] = pass ? pass_ms(runs[i], pass) : frame_ms(runs[i]);
+            idx[m++] = i;
+        }
+    for (int i = 1; i < m; i++) /* insertion sort by the time */
+        for (int j = i; j > 0 && t[j] < t[j - 1]; j--) {
+            double tt = t[j];
+            t[j] = t[j - 1];
+            t[j - 1] = tt;
+            int k = idx[j];
+            idx[j] = idx[j - 1];
+            idx[j - 1] = k;
+        }
+    return m ? idx[(m - 1) / 2] : -1;
+}
+
+enum { AB_MAX_ROUNDS = 3 };
+
+/* ROUNDS alternating runs of variants A and B on one backend (so that a
+ * change in load falls on both), into ra[] and rb[]. */
+static void ab_runs(bench_ctx *b, const char *sh_a, const char *sh_b, const char *tag_a, const char *tag_b,
+                    const char *backend, const char *scene, int size, int rounds, cJSON **ra, cJSON **rb)
+{
+    for (int k = 0; k < rounds; k++) {
+        char t1[96], t2[96];
+        snprintf(t1, sizeof t1, "%s-%s-%d", backend, tag_a, k);
+        snprintf(t2, sizeof t2, "%s-%s-%d", backend, tag_b, k);
+        ra[k] = run_once(b, sh_a, backend, scene, size, t1);
+        rb[k] = run_once(b, sh_b, backend, scene, size, t2);
+    }
+}
 
 static void md_run_row(bench_ctx *b, const char *label, const cJSON *run)
 {
@@ -445,13 +468,16 @@ int bench_main(int argc, char **argv)
                   b.quick ? " --quick" : "", sysconf(_SC_NPROCESSORS_ONLN), b.frames);
 
     int rc = RS_EXIT_BAD_INPUT;
-    char *seed = NULL, *dyn = NULL;
+    char *seed = NULL, *dyn = NULL, *half = NULL;
     if (bench_gen(&b, &seed) != RS_OK)
         goto out;
     if (gen_only)
         goto write;
     static const char *const dyn_args[] = {"--mode", "dynamic", NULL};
     if (!(dyn = gen_variant(&b, "dynamic", dyn_args)))
+        goto out;
+    static const char *const half_args[] = {"--set", "attachments.position=rgba16f", NULL};
+    if (!(half = gen_variant(&b, "position-rgba16f", half_args)))
         goto out;
 
     cJSON *runs = cJSON_AddArrayToObject(b.root, "runs");
@@ -524,11 +550,10 @@ int bench_main(int argc, char **argv)
 
     /* 2. baked vs dynamic */
     int sz = b.quick ? 64 : 512;
-    /* BVD_ROUNDS alternating baked/dynamic runs per backend; each row is the
+    /* Alternating baked/dynamic runs per backend; each row is the
      * run with the median lighting time of its mode, so one load spike on
      * this shared machine cannot decide the ratio. */
-    enum { BVD_ROUNDS = 3 };
-    int rounds = b.quick ? 1 : BVD_ROUNDS;
+    int rounds = b.quick ? 1 : AB_MAX_ROUNDS;
     rs_buf_printf(&b.md,
                   "## Baked vs --mode dynamic (%dx%d, Cornell box; %d alternating runs each, the run with "
                   "the median lighting time)\n\n",
@@ -536,14 +561,8 @@ int bench_main(int argc, char **argv)
     md_run_header(&b, "backend, mode");
     cJSON *bvd = cJSON_AddArrayToObject(b.root, "baked_vs_dynamic");
     for (size_t be = 0; be < RS_COUNT(backends); be++) {
-        cJSON *rb[BVD_ROUNDS] = {0}, *rd[BVD_ROUNDS] = {0};
-        for (int k = 0; k < rounds; k++) {
-            char t1[64], t2[64];
-            snprintf(t1, sizeof t1, "%s-baked-%d", backends[be], k);
-            snprintf(t2, sizeof t2, "%s-dyn-%d", backends[be], k);
-            rb[k] = run_once(&b, seed, backends[be], cornell, sz, t1);
-            rd[k] = run_once(&b, dyn, backends[be], cornell, sz, t2);
-        }
+        cJSON *rb[AB_MAX_ROUNDS] = {0}, *rd[AB_MAX_ROUNDS] = {0};
+        ab_runs(&b, seed, dyn, "baked", "dyn", backends[be], cornell, sz, rounds, rb, rd);
         int i1 = median_run(rb, rounds, "lighting"), i2 = median_run(rd, rounds, "lighting");
         cJSON *r1 = i1 >= 0 ? rb[i1] : NULL, *r2 = i2 >= 0 ? rd[i2] : NULL;
         char l1[64], l2[64];
@@ -564,6 +583,36 @@ int bench_main(int argc, char **argv)
         for (int k = 0; k < rounds; k++) {
             cJSON_Delete(rb[k]);
             cJSON_Delete(rd[k]);
+        }
+    }
+    rs_buf_puts(&b.md, "\n");
+
+    /* 2b. attachment formats: position rgba32f (default) vs rgba16f */
+    rs_buf_printf(&b.md,
+                  "## attachments.position rgba32f vs rgba16f (%dx%d, Cornell box; %d alternating runs each, "
+                  "the run with the median frame time; error: docs/PERF.md)\n\n",
+                  sz, sz, rounds);
+    md_run_header(&b, "backend, position format");
+    cJSON *afj = cJSON_AddArrayToObject(b.root, "attachment_formats");
+    for (size_t be = 0; half && be < 2; be++) { /* gl, vk */
+        cJSON *r32[AB_MAX_ROUNDS] = {0}, *r16[AB_MAX_ROUNDS] = {0};
+        ab_runs(&b, seed, half, "pos32", "pos16", backends[be], cornell, sz, rounds, r32, r16);
+        int i1 = median_run(r32, rounds, NULL), i2 = median_run(r16, rounds, NULL);
+        const cJSON *runs2[2] = {i1 >= 0 ? r32[i1] : NULL, i2 >= 0 ? r16[i2] : NULL};
+        const char *fmt[2] = {"rgba32f", "rgba16f"};
+        for (int f = 0; f < 2; f++) {
+            char label[64];
+            const cJSON *ab = runs2[f] ? cJSON_GetObjectItem(runs2[f], "attachment_bytes") : NULL;
+            snprintf(label, sizeof label, "%s %s (%.1f MB of attachments)", backends[be], fmt[f],
+                     ab ? cJSON_GetNumberValue(ab) / 1e6 : -1.0);
+            md_run_row(&b, label, runs2[f]);
+            char variant[64];
+            snprintf(variant, sizeof variant, "seed, attachments.position=%s", fmt[f]);
+            cJSON_AddItemToArray(afj, json_run_entry(runs2[f], backends[be], "cornell-box", sz, variant));
+        }
+        for (int k = 0; k < rounds; k++) {
+            cJSON_Delete(r32[k]);
+            cJSON_Delete(r16[k]);
         }
     }
     rs_buf_puts(&b.md, "\n");
@@ -673,6 +722,7 @@ write:
 out:
     free(seed);
     free(dyn);
+    free(half);
     cJSON_Delete(b.root);
     rs_buf_free(&b.md);
     rs_buf_free(&devmd);

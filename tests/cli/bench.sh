@@ -15,6 +15,14 @@ for r in runs:
     assert r["frame_ms"] > 0, r
     assert all(v > 0 for v in r["pass_ms_median"].values()), r
 assert len(j["baked_vs_dynamic"]) == 3
+af = j["attachment_formats"]
+assert [(r["backend"], r["variant"][-7:]) for r in af] == \
+    [("gl", "rgba32f"), ("gl", "rgba16f"), ("vk", "rgba32f"), ("vk", "rgba16f")], af
+for r in af:
+    assert r["frame_ms"] > 0 and r["attachment_bytes"] > 0, r
+# two rgba32f attachments at half the bytes: 8 bytes a texel less on the
+# 64 x 64 screen and on the 1024 x 1024 RSM of the seed variant
+assert af[0]["attachment_bytes"] - af[1]["attachment_bytes"] == 8 * (64 * 64 + 1024 * 1024), af
 PY
 check "bench.md has the tables" grep -q "Baked vs --mode dynamic" "$T/b/bench.md"
 check "bench leaves no work folder" test ! -e "$T/b/work"
