@@ -65,6 +65,7 @@ typedef struct param {
     double lo, hi;            /* int/float limits */
     int lo_open, hi_open;     /* float: exclusive ends */
     const char *const *names; /* enum: NULL-terminated */
+    int optional;             /* added after 0.1.0: a JSON object without it reads the default */
 } param;
 
 static const char *const weighting_names[] = {"paper", "uniform", NULL};
@@ -81,8 +82,8 @@ _Static_assert(sizeof(rs_att_format) == sizeof(int), "enum size");
 /* Sorted by key (strcmp): the JSON object and the canonical text follow
  * this order; tests check it stays sorted. */
 static const param params[] = {
-    {"attachments.lightpos", T_ENUM, OFF(att_lightpos), RS_ATT_RGBA32F, 0, 0, 0, 0, att_format_names},
-    {"attachments.position", T_ENUM, OFF(att_position), RS_ATT_RGBA32F, 0, 0, 0, 0, att_format_names},
+    {"attachments.lightpos", T_ENUM, OFF(att_lightpos), RS_ATT_RGBA32F, 0, 0, 0, 0, att_format_names, 1},
+    {"attachments.position", T_ENUM, OFF(att_position), RS_ATT_RGBA32F, 0, 0, 0, 0, att_format_names, 1},
     {"blur.size", T_INT, OFF(blur_size), 4, 1, 15, 0, 0, NULL},
     {"lighting.ambient", T_FLOAT, OFF(lighting_ambient), 0.3, 0, 1000, 0, 0, NULL},
     {"pcss.bias_min", T_FLOAT, OFF(pcss_bias_min), 0.0015, 0, 1, 0, 0, NULL},
@@ -110,7 +111,7 @@ static const param params[] = {
     {"ssao.noise", T_INT, OFF(ssao_noise), 4, 1, 16, 0, 0, NULL},
     {"ssao.power", T_FLOAT, OFF(ssao_power), 1.0, 0, 16, 1, 0, NULL},
     {"ssao.radius", T_FLOAT, OFF(ssao_radius), 0.5, 0, 1000, 1, 0, NULL},
-    {"ssao.scale", T_FLOAT, OFF(ssao_scale), 1.0, 0.25, 1, 0, 0, NULL},
+    {"ssao.scale", T_FLOAT, OFF(ssao_scale), 1.0, 0.25, 1, 0, 0, NULL, 1},
     {"ssao.seed", T_SEED, OFF(ssao_seed), 3, 0, SEED_MAX, 0, 0, NULL},
 };
 #define N_PARAMS ((int)RS_COUNT(params))
@@ -378,32 +379,35 @@ static int set_key(rs_variant *v, const char *key, const char *value, const char
 
 /* ---- public: defaults, presets, set ---- */
 
+static void put_default(rs_variant *v, const param *p)
+{
+    switch (p->type) {
+    case T_BOOL:
+    case T_INT:
+    case T_ENUM:
+        put_int(v, p, (int)p->def);
+        break;
+    case T_SEED: {
+        uint32_t s = (uint32_t)p->def;
+        memcpy(field(v, p), &s, sizeof s);
+        break;
+    }
+    case T_FLOAT: {
+        float f = (float)p->def;
+        memcpy(field(v, p), &f, sizeof f);
+        break;
+    }
+    case T_PATH:
+        ((char *)field(v, p))[0] = 0;
+        break;
+    }
+}
+
 void rs_variant_defaults(rs_variant *v)
 {
     memset(v, 0, sizeof *v);
-    for (int i = 0; i < N_PARAMS; i++) {
-        const param *p = &params[i];
-        switch (p->type) {
-        case T_BOOL:
-        case T_INT:
-        case T_ENUM:
-            put_int(v, p, (int)p->def);
-            break;
-        case T_SEED: {
-            uint32_t s = (uint32_t)p->def;
-            memcpy(field(v, p), &s, sizeof s);
-            break;
-        }
-        case T_FLOAT: {
-            float f = (float)p->def;
-            memcpy(field(v, p), &f, sizeof f);
-            break;
-        }
-        case T_PATH:
-            ((char *)field(v, p))[0] = 0;
-            break;
-        }
-    }
+    for (int i = 0; i < N_PARAMS; i++)
+        put_default(v, &params[i]);
 }
 
 int rs_variant_preset(rs_variant *v, const char *name)
@@ -744,14 +748,8 @@ int rs_variant_from_json(rs_variant *v, const cJSON *obj, const char *origin)
     for (int i = 0; i < N_PARAMS; i++) {
         const param *p = &params[i];
         const cJSON *it = cJSON_GetObjectItemCaseSensitive(obj, p->key);
-        if (!it && is_choice_param(p)) {
-            /* manifests written before ssao.scale existed: full resolution */
-            tmp.ssao_scale = 1.0f;
-            continue;
-        }
-        if (!it && strncmp(p->key, "attachments.", 12) == 0) {
-            /* written before the attachments.* keys existed: the default formats */
-            put_int(&tmp, p, (int)p->def);
+        if (!it && p->optional) { /* written before the key existed: its default */
+            put_default(&tmp, p);
             continue;
         }
         if (!it) {

@@ -485,6 +485,21 @@ static void test_json_errors(void **state)
     rc = rs_variant_from_json(&w, j, "m.json");
     expect_error(rc, capture_end(), "m.json: missing key 'ssao.noise'");
     cJSON_Delete(j);
+
+    /* keys added after 0.1.0 (ssao.scale, attachments.*) read their default when missing */
+    rs_variant_set_kv(&v, "ssao.scale=0.5", NULL);
+    rs_variant_set_kv(&v, "attachments.position=rgba16f", NULL);
+    rs_variant_set_kv(&v, "attachments.lightpos=rgba16f", NULL);
+    j = rs_variant_to_json(&v);
+    cJSON_DeleteItemFromObject(j, "ssao.scale");
+    cJSON_DeleteItemFromObject(j, "attachments.position");
+    cJSON_DeleteItemFromObject(j, "attachments.lightpos");
+    w = v;
+    assert_int_equal(rs_variant_from_json(&w, j, "m.json"), RS_OK);
+    assert_true(w.ssao_scale == 1.0f);
+    assert_int_equal(w.att_position, RS_ATT_RGBA32F);
+    assert_int_equal(w.att_lightpos, RS_ATT_RGBA32F);
+    cJSON_Delete(j);
 }
 
 static void test_canonical(void **state)
