@@ -2,6 +2,8 @@
 #include "compile.h"
 
 #include <assert.h>
+#include <dirent.h>
+#include <errno.h>
 #include <glslang/Include/glslang_c_interface.h>
 #include <glslang/Public/resource_limits_c.h>
 #include <pthread.h>
@@ -254,9 +256,8 @@ static char *switch_decl(int dynamic, const char *name, const char *field, int o
                    : rs_sprintf("#define %s_ENABLED %d\n#define %s_ON true", name, on ? 1 : 0, name);
 }
 
-static char *io_decl(int pass, int inputs)
+static char *io_decl(const gen_pass_info *pi, const gen_options *o, const rs_variant *v, int inputs)
 {
-    const gen_pass_info *pi = &gen_passes[pass];
     rs_buf b = {0};
     if (inputs) {
         for (int i = 0; i < pi->n_inputs; i++)
@@ -266,6 +267,10 @@ static char *io_decl(int pass, int inputs)
         int loc = 0;
         for (int i = 0; i < pi->n_outputs; i++) {
             rt_format f = pi->outputs[i].format;
+            if (gen_output_format(o->passes, &pi->outputs[i], v, &f) != RS_OK) {
+                rs_buf_free(&b);
+                return NULL;
+            }
             if (rt_format_is_depth(f))
                 continue;
             rs_buf_printf(&b, "%slayout(location = %d) out %s out_%s;", loc ? "\n" : "", loc,
@@ -278,19 +283,18 @@ static char *io_decl(int pass, int inputs)
     return b.data;
 }
 
-char *gen_subst_value(const char *name, int pass, gen_target target, const gen_options *o,
+char *gen_subst_value(const char *name, const gen_pass_info *pi, gen_target target, const gen_options *o,
                       const rs_variant *v, const rs_bake *b)
 {
     int dyn = o->dynamic;
-    const gen_pass_info *pi = &gen_passes[pass];
     if (!strcmp(name, "SCENE_MATRIX"))
         return rs_strdup(pi->draw == RT_DRAW_SCENE_LIGHT ? "frame.light_view_proj" : "frame.view_proj");
     if (!strcmp(name, "VERTEX_ID"))
         return rs_strdup(target == GEN_TARGET_VK_SPV ? "gl_VertexIndex" : "gl_VertexID");
     if (!strcmp(name, "INPUTS"))
-        return io_decl(pass, 1);
+        return io_decl(pi, o, v, 1);
     if (!strcmp(name, "OUTPUTS"))
-        return io_decl(pass, 0);
+        return io_decl(pi, o, v, 0);
     if (!strcmp(name, "PARAMS_BLOCK"))
         return rs_strdup(dyn ? gen_params_glsl() : "// baked variant: no Params buffer");
     if (!strcmp(name, "SSAO_SWITCH"))
@@ -381,6 +385,55 @@ static void hash_floats(rs_hasher *h, const float *a, int n)
         rs_hasher_update(h, a, (size_t)n * sizeof *a);
 }
 
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* Every regular file of the template folder, sorted by name: the pass
+ * table, every template it names and whatever those include. */
+static int hash_template_folder(rs_hasher *h, const gen_options *o)
+{
+    const char *disp = o->display ? o->display : "templates";
+    DIR *dir = opendir(o->template_dir);
+    if (!dir) {
+        rs_error("%s: cannot read the template folder: %s", disp, strerror(errno));
+        return RS_ERR;
+    }
+    char **names = NULL;
+    size_t n = 0;
+    for (struct dirent *e; (e = readdir(dir));) {
+        if (e->d_name[0] == '.')
+            continue;
+        names = rs_realloc(names, (n + 1) * sizeof *names);
+        names[n++] = rs_strdup(e->d_name);
+    }
+    closedir(dir);
+    qsort(names, n, sizeof *names, cmp_str);
+    int rc = RS_OK;
+    for (size_t i = 0; i < n; i++) {
+        char *path = rs_path_join(o->template_dir, names[i]);
+        size_t len = 0;
+        char *text = rs_is_dir(path) ? NULL : rs_read_file_quiet(path, &len);
+        int is_dir = rs_is_dir(path);
+        free(path);
+        if (!text && !is_dir && rc == RS_OK) {
+            rs_error("%s/%s: cannot read template", disp, names[i]);
+            rc = RS_ERR;
+        }
+        if (text) {
+            hash_str(h, names[i]);
+            uint64_t len64 = len;
+            rs_hasher_update(h, &len64, sizeof len64);
+            rs_hasher_update(h, text, len);
+            free(text);
+        }
+        free(names[i]);
+    }
+    free(names);
+    return rc;
+}
+
 int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b, char key[17])
 {
     rs_hasher *h = rs_hasher_create();
@@ -393,22 +446,9 @@ int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b,
     char *canon = rs_variant_canonical(v);
     hash_str(h, canon);
     free(canon);
-    for (int i = 0; gen_template_files[i]; i++) {
-        char *path = rs_path_join(o->template_dir, gen_template_files[i]);
-        size_t len = 0;
-        char *text = rs_read_file_quiet(path, &len);
-        free(path);
-        if (!text) {
-            rs_error("%s/%s: cannot read template", o->display ? o->display : "templates",
-                     gen_template_files[i]);
-            rs_hasher_destroy(h);
-            return RS_ERR;
-        }
-        hash_str(h, gen_template_files[i]);
-        uint64_t n = len;
-        rs_hasher_update(h, &n, sizeof n);
-        rs_hasher_update(h, text, len);
-        free(text);
+    if (hash_template_folder(h, o) != RS_OK) {
+        rs_hasher_destroy(h);
+        return RS_ERR;
     }
     const rs_pointset *sets[3] = {&b->rsm, &b->pcss, &b->blocker};
     for (int s = 0; s < 3; s++) {
@@ -441,33 +481,38 @@ static int write_rel(const char *dir, const char *rel, const void *data, size_t 
     return rc;
 }
 
-/* Specializes one stage for TARGET into OUT. */
-static int specialize_stage(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
-                            int pass, int stage, gen_target target, int version, gen_spec_out *out)
+typedef struct stage_ctx {
+    const gen_options *o;
+    const rs_variant *v;
+    const rs_bake *b;
+    const gen_pass_info *pi;
+    gen_target target;
+    int uses_params; /* set when the template asks for @PARAMS_BLOCK@ */
+} stage_ctx;
+
+static char *resolve_placeholder(const char *name, void *user)
 {
-    const gen_pass_info *pi = &gen_passes[pass];
-    const char *const *names = stage == 0 ? pi->vert_subst : pi->frag_subst;
-    gen_subst subst[GEN_MAX_SUBST];
-    int n = 0;
-    for (; n < GEN_MAX_SUBST && names[n]; n++) {
-        subst[n].name = names[n];
-        subst[n].value = gen_subst_value(names[n], pass, target, o, v, b);
-        assert(subst[n].value);
-    }
+    stage_ctx *c = user;
+    if (!strcmp(name, "PARAMS_BLOCK"))
+        c->uses_params = 1;
+    return gen_subst_value(name, c->pi, c->target, c->o, c->v, c->b);
+}
+
+/* Specializes one stage for TARGET into OUT; the template's placeholders
+ * are asked for by name, so a template uses exactly those it needs. */
+static int specialize_stage(stage_ctx *c, const char *key, int stage, int version, gen_spec_out *out)
+{
     gen_spec_desc d = {
-        .template_name = stage == 0 ? pi->vert_template : pi->frag_template,
-        .template_dir = o->template_dir,
-        .display = o->display,
-        .subst = subst,
-        .n_subst = n,
+        .template_name = stage == 0 ? c->pi->vert_template : c->pi->frag_template,
+        .template_dir = c->o->template_dir,
+        .display = c->o->display,
+        .resolve = resolve_placeholder,
+        .resolve_user = c,
         .glsl_version = version,
         .variant_key = key,
         .generator_version = RS_VERSION,
     };
-    int rc = gen_specialize(&d, out);
-    for (int i = 0; i < n; i++)
-        free((char *)subst[i].value);
-    return rc;
+    return gen_specialize(&d, out);
 }
 
 static int compile_one(const gen_spec_out *so, int stage, gen_target target, int version,
@@ -485,10 +530,9 @@ static int compile_one(const gen_spec_out *so, int stage, gen_target target, int
     return gen_compile(&cd, w, n);
 }
 
-static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key, int pass,
-                       int stage, const char *dir, gen_stage_files *f)
+static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
+                       const gen_pass_info *pi, int stage, const char *dir, gen_stage_files *f, int *uses_params)
 {
-    const gen_pass_info *pi = &gen_passes[pass];
     const char *ext = stage == 0 ? "vert" : "frag";
     f->template_name = stage == 0 ? pi->vert_template : pi->frag_template;
     snprintf(f->glsl, sizeof f->glsl, "glsl/%s.%s", pi->name, ext);
@@ -500,13 +544,19 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
     gen_spec_out gl = {0}, vk = {0}, g410 = {0}, glspv = {0};
     uint32_t *wvk = NULL, *wgl = NULL;
     size_t nvk = 0, ngl = 0;
-    int rc = specialize_stage(o, v, b, key, pass, stage, GEN_TARGET_GL_GLSL, 450, &gl);
+    stage_ctx c = {.o = o, .v = v, .b = b, .pi = pi, .target = GEN_TARGET_GL_GLSL};
+    int rc = specialize_stage(&c, key, stage, 450, &gl);
+    c.target = GEN_TARGET_VK_SPV;
     if (rc == RS_OK)
-        rc = specialize_stage(o, v, b, key, pass, stage, GEN_TARGET_VK_SPV, 450, &vk);
+        rc = specialize_stage(&c, key, stage, 450, &vk);
+    c.target = GEN_TARGET_GL_SPV;
     if (rc == RS_OK)
-        rc = specialize_stage(o, v, b, key, pass, stage, GEN_TARGET_GL_SPV, 450, &glspv);
+        rc = specialize_stage(&c, key, stage, 450, &glspv);
+    c.target = GEN_TARGET_GL_GLSL;
     if (rc == RS_OK && o->glsl410)
-        rc = specialize_stage(o, v, b, key, pass, stage, GEN_TARGET_GL_GLSL, 410, &g410);
+        rc = specialize_stage(&c, key, stage, 410, &g410);
+    if (stage == 1)
+        *uses_params = c.uses_params;
     if (rc == RS_OK)
         rc = compile_one(&gl, stage, GEN_TARGET_GL_GLSL, 450, o, key, NULL, NULL);
     if (rc == RS_OK && o->glsl410)
@@ -553,10 +603,14 @@ int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *
         .optimize = o->optimize,
         .variant = v,
         .bake = b,
+        .table = o->passes,
     };
-    for (int p = 0; p < GEN_N_PASSES; p++)
+    if (gen_pass_table_check_variant(o->passes, v) != RS_OK)
+        return RS_ERR;
+    for (int p = 0; p < o->passes->n_passes; p++)
         for (int s = 0; s < 2; s++)
-            if (write_stage(o, v, b, key, p, s, dir, &md.stages[p][s]) != RS_OK)
+            if (write_stage(o, v, b, key, &o->passes->passes[p], s, dir, &md.stages[p][s], &md.uses_params[p]) !=
+                RS_OK)
                 return RS_ERR;
     if (o->dynamic) {
         uint8_t *blob = gen_params_blob(v, b);
@@ -567,6 +621,8 @@ int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *
             return RS_ERR;
     }
     char *text = gen_manifest_text(&md);
+    if (!text)
+        return RS_ERR;
     int rc = write_rel(dir, "manifest.json", text, strlen(text));
     free(text);
     return rc;

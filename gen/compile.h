@@ -48,23 +48,27 @@ int gen_validate_spv(gen_target target, const uint32_t *words, size_t n_words, c
 
 /* ---- a whole variant ------------------------------------------------------ */
 #include "bake.h"
+#include "pass_table.h"
 #include "variant.h"
 
 typedef struct gen_options {
-    const char *template_dir; /* folder holding the templates */
+    const gen_pass_table *passes; /* the template folder's pass table, loaded */
+    const char *template_dir;     /* folder holding the templates */
     const char *display;      /* its name in messages ("templates") */
     int dynamic;              /* --mode dynamic */
     int glsl410;              /* --glsl 410: also write glsl410/ */
     int optimize;             /* -O */
 } gen_options;
 
-/* The text a placeholder NAME expands to for PASS (index into gen_passes)
- * and TARGET (GL targets and GLSL 4.10 share GEN_TARGET_GL_*), malloc'd;
- * NULL for a name the generator does not know. */
-char *gen_subst_value(const char *name, int pass, gen_target target, const gen_options *o,
+/* The text a placeholder NAME expands to for pass PI of o->passes and
+ * TARGET (GL targets and GLSL 4.10 share GEN_TARGET_GL_*), malloc'd; NULL
+ * for a name the generator does not know. */
+char *gen_subst_value(const char *name, const gen_pass_info *pi, gen_target target, const gen_options *o,
                       const rs_variant *v, const rs_bake *b);
 /* Variant key: rs_hash64 over the generator version, the options, the
- * canonical parameters, every template file's bytes and the baked sets. */
+ * canonical parameters, the bytes of every file of the template folder
+ * (the pass table, the templates and what they include; sorted by name)
+ * and the baked sets. */
 int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b, char key[17]);
 /* Specializes, compiles and validates every pass and writes glsl/, spv/vk,
  * spv/gl, (glsl410/, params.bin) and manifest.json into DIR (which exists).

@@ -517,8 +517,14 @@ static int gen_run(const gen_args *a)
             snprintf(jobs[i].dir, sizeof jobs[i].dir, "v%03d", i);
     }
     char *tdir = NULL, *tdisp = NULL, *cache = NULL;
+    gen_pass_table *table = rs_calloc(1, sizeof *table);
     if (rc == RS_OK)
         rc = find_templates(&tdir, &tdisp);
+    /* the pass table, then every variant against it, before anything is compiled */
+    if (rc == RS_OK)
+        rc = gen_pass_table_load(tdir, tdisp, table);
+    for (int i = 0; rc == RS_OK && i < n_jobs; i++)
+        rc = gen_pass_table_check_variant(table, &jobs[i].v);
     if (rc == RS_OK && a->dynamic && a->glsl410) {
         rs_error(
             "--glsl 410 with --mode dynamic: the Params storage buffer needs GLSL 4.30, want --mode baked");
@@ -530,7 +536,8 @@ static int gen_run(const gen_args *a)
     if (rc == RS_OK)
         rc = rs_stage_begin(&st, a->out);
     if (rc == RS_OK) {
-        gen_options o = {.template_dir = tdir,
+        gen_options o = {.passes = table,
+                         .template_dir = tdir,
                          .display = tdisp,
                          .dynamic = a->dynamic,
                          .glsl410 = a->glsl410,
@@ -547,6 +554,7 @@ static int gen_run(const gen_args *a)
         else
             rs_stage_abort(&st);
     }
+    free(table);
     free(tdir);
     free(tdisp);
     free(cache);

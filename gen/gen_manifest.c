@@ -1,4 +1,4 @@
-/* gen_manifest.c — pass table, Params buffer layout, manifest writer. */
+/* gen_manifest.c — Params buffer layout, manifest writer. */
 #include "gen_manifest.h"
 
 #include <stdlib.h>
@@ -6,127 +6,6 @@
 
 #include "frame.h"
 #include "util.h"
-
-const char *const gen_template_files[] = {"common.glsl", "scene.vert",    "fullscreen.vert",
-                                          "rsm.frag",    "gbuffer.frag",  "ssao.frag",
-                                          "blur.frag",   "lighting.frag", NULL};
-
-const gen_pass_info gen_passes[GEN_N_PASSES] = {
-    {
-        .name = "rsm",
-        .draw = RT_DRAW_SCENE_LIGHT,
-        .size = RT_SIZE_RSM,
-        .uses_material = 1,
-        .vert_template = "scene.vert",
-        .frag_template = "rsm.frag",
-        .vert_subst = {"SCENE_MATRIX"},
-        .frag_subst = {"OUTPUTS"},
-        .n_outputs = 4,
-        .outputs = {{"position", RT_FMT_RGBA32F, {0, 0, 0, 0}},
-                    {"normal", RT_FMT_RGBA16F, {0, 0, 0, 0}},
-                    {"flux", RT_FMT_RGBA16F, {0, 0, 0, 0}},
-                    {"depth", RT_FMT_D32F, {1, 0, 0, 0}}},
-    },
-    {
-        .name = "gbuffer",
-        .draw = RT_DRAW_SCENE_CAMERA,
-        .size = RT_SIZE_SCREEN,
-        .uses_material = 1,
-        .vert_template = "scene.vert",
-        .frag_template = "gbuffer.frag",
-        .vert_subst = {"SCENE_MATRIX"},
-        .frag_subst = {"OUTPUTS"},
-        .n_outputs = 6,
-        .outputs = {{"position", RT_FMT_RGBA32F, {0, 0, 0, 0}},
-                    {"normal", RT_FMT_RGBA16F, {0, 0, 0, 0}},
-                    {"albedo", RT_FMT_RGBA16F, {0, 0, 0, 0}},
-                    {"lightpos", RT_FMT_RGBA32F, {0, 0, 0, 0}},
-                    {"emissive", RT_FMT_RGBA16F, {0, 0, 0, 0}},
-                    {"depth", RT_FMT_D32F, {1, 0, 0, 0}}},
-    },
-    {
-        .name = "ssao",
-        .draw = RT_DRAW_FULLSCREEN,
-        .size = RT_SIZE_SCREEN,
-        .has_params = 1,
-        .vert_template = "fullscreen.vert",
-        .frag_template = "ssao.frag",
-        .vert_subst = {"VERTEX_ID"},
-        .frag_subst = {"PARAMS_BLOCK", "SSAO_SWITCH", "SSAO_KERNEL_SIZE", "SSAO_NOISE_SIZE", "SSAO_RADIUS",
-                       "SSAO_BIAS", "SSAO_POWER", "SSAO_KERNEL", "SSAO_NOISE", "SSAO_DIV", "INPUTS",
-                       "OUTPUTS"},
-        .n_outputs = 1,
-        .outputs = {{"ao", RT_FMT_R16F, {1, 0, 0, 0}}},
-        .n_inputs = 3,
-        .inputs = {{"gbuffer", "position", "g_position"},
-                   {"gbuffer", "normal", "g_normal"},
-                   {"gbuffer", "depth", "g_depth"}},
-    },
-    {
-        .name = "blur",
-        .draw = RT_DRAW_FULLSCREEN,
-        .size = RT_SIZE_SCREEN,
-        .has_params = 1,
-        .vert_template = "fullscreen.vert",
-        .frag_template = "blur.frag",
-        .vert_subst = {"VERTEX_ID"},
-        .frag_subst = {"PARAMS_BLOCK", "BLUR_SIZE", "SSAO_DIV", "INPUTS", "OUTPUTS"},
-        .n_outputs = 1,
-        .outputs = {{"ao", RT_FMT_R16F, {1, 0, 0, 0}}},
-        .n_inputs = 2,
-        .inputs = {{"ssao", "ao", "ssao_ao"}, {"gbuffer", "depth", "g_depth"}},
-    },
-    {
-        .name = "lighting",
-        .draw = RT_DRAW_FULLSCREEN,
-        .size = RT_SIZE_SCREEN,
-        .has_params = 1,
-        .vert_template = "fullscreen.vert",
-        .frag_template = "lighting.frag",
-        .vert_subst = {"VERTEX_ID"},
-        .frag_subst = {"PARAMS_BLOCK", "RSM_SWITCH", "PCSS_SWITCH", "RSM_SAMPLES", "RSM_RADIUS",
-                       "RSM_INTENSITY", "RSM_MIN_DISTANCE", "PCSS_SAMPLES", "BLOCKER_SAMPLES",
-                       "PCSS_BIAS_MIN", "PCSS_BIAS_SLOPE", "PCSS_PCF_RADIUS", "LIGHTING_AMBIENT",
-                       "RSM_POINTS", "RSM_WEIGHTS", "PCSS_POINTS", "BLOCKER_POINTS", "INPUTS", "OUTPUTS"},
-        .n_outputs = 1,
-        .outputs = {{"color", RT_FMT_RGBA16F, {0, 0, 0, 0}}},
-        .n_inputs = 11,
-        .inputs = {{"gbuffer", "position", "g_position"},
-                   {"gbuffer", "normal", "g_normal"},
-                   {"gbuffer", "albedo", "g_albedo"},
-                   {"gbuffer", "lightpos", "g_lightpos"},
-                   {"gbuffer", "emissive", "g_emissive"},
-                   {"gbuffer", "depth", "g_depth"},
-                   {"rsm", "position", "rsm_position"},
-                   {"rsm", "normal", "rsm_normal"},
-                   {"rsm", "flux", "rsm_flux"},
-                   {"rsm", "depth", "rsm_depth"},
-                   {"blur", "ao", "blur_ao"}},
-    },
-};
-
-rt_size_kind gen_pass_size(int pass, const rs_variant *v)
-{
-    if (!strcmp(gen_passes[pass].name, "ssao")) {
-        if (v->ssao_scale == 0.5f)
-            return RT_SIZE_SCREEN_HALF;
-        if (v->ssao_scale == 0.25f)
-            return RT_SIZE_SCREEN_QUARTER;
-    }
-    return gen_passes[pass].size;
-}
-
-rt_format gen_output_format(int pass, int output, const rs_variant *v)
-{
-    const gen_pass_info *pi = &gen_passes[pass];
-    const char *name = pi->outputs[output].name;
-    int is_scene = pi->draw != RT_DRAW_FULLSCREEN;
-    if (is_scene && !strcmp(name, "position"))
-        return v->att_position == RS_ATT_RGBA16F ? RT_FMT_RGBA16F : RT_FMT_RGBA32F;
-    if (is_scene && !strcmp(name, "lightpos"))
-        return v->att_lightpos == RS_ATT_RGBA16F ? RT_FMT_RGBA16F : RT_FMT_RGBA32F;
-    return pi->outputs[output].format;
-}
 
 /* ---- Params buffer (dynamic mode) --------------------------------------- */
 
@@ -354,6 +233,48 @@ static const char *draw_name(rt_draw_kind k)
                                        : "fullscreen";
 }
 
+/* Pass P of the table, resolved for the variant, as its manifest entry. */
+static cJSON *pass_json(const gen_manifest_desc *d, int p)
+{
+    const gen_pass_table *t = d->table;
+    const gen_pass_info *pi = &t->passes[p];
+    rt_size_kind size;
+    if (gen_pass_size(t, pi, d->variant, &size) != RS_OK)
+        return NULL;
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "name", pi->name);
+    cJSON_AddStringToObject(o, "draw", draw_name(pi->draw));
+    cJSON_AddStringToObject(o, "size", rt_size_name(size));
+    cJSON_AddBoolToObject(o, "uses_material", pi->draw != RT_DRAW_FULLSCREEN);
+    cJSON_AddBoolToObject(o, "uses_params", d->dynamic && d->uses_params[p]);
+    cJSON *outs = cJSON_AddArrayToObject(o, "outputs");
+    for (int i = 0; i < pi->n_outputs; i++) {
+        rt_format f;
+        if (gen_output_format(t, &pi->outputs[i], d->variant, &f) != RS_OK) {
+            cJSON_Delete(o);
+            return NULL;
+        }
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "name", pi->outputs[i].name);
+        cJSON_AddStringToObject(e, "format", rt_format_name(f));
+        cJSON_AddItemToObject(e, "clear", float_array(pi->outputs[i].clear, 4));
+        cJSON_AddItemToArray(outs, e);
+    }
+    cJSON *ins = cJSON_AddArrayToObject(o, "inputs");
+    for (int i = 0; i < pi->n_inputs; i++) {
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddNumberToObject(e, "binding", RS_BINDING_FIRST_INPUT + i);
+        cJSON_AddStringToObject(e, "pass", pi->inputs[i].pass);
+        cJSON_AddStringToObject(e, "attachment", pi->inputs[i].attachment);
+        cJSON_AddStringToObject(e, "sampler", pi->inputs[i].sampler);
+        cJSON_AddItemToArray(ins, e);
+    }
+    cJSON *sh = cJSON_AddObjectToObject(o, "shaders");
+    cJSON_AddItemToObject(sh, "vert", stage_json(&d->stages[p][0], d->glsl410));
+    cJSON_AddItemToObject(sh, "frag", stage_json(&d->stages[p][1], d->glsl410));
+    return o;
+}
+
 char *gen_manifest_text(const gen_manifest_desc *d)
 {
     const rs_bake *b = d->bake;
@@ -416,36 +337,24 @@ char *gen_manifest_text(const gen_manifest_desc *d)
     cJSON_AddItemToObject(nz, "vectors", float_array(b->noise, 2 * b->noise_m * b->noise_m));
 
     cJSON *passes = cJSON_AddArrayToObject(root, "passes");
-    for (int p = 0; p < GEN_N_PASSES; p++) {
-        const gen_pass_info *pi = &gen_passes[p];
-        cJSON *o = cJSON_CreateObject();
-        cJSON_AddStringToObject(o, "name", pi->name);
-        cJSON_AddStringToObject(o, "draw", draw_name(pi->draw));
-        cJSON_AddStringToObject(o, "size", rt_size_name(gen_pass_size(p, d->variant)));
-        cJSON_AddBoolToObject(o, "uses_material", pi->uses_material != 0);
-        cJSON_AddBoolToObject(o, "uses_params", d->dynamic && pi->has_params);
-        cJSON *outs = cJSON_AddArrayToObject(o, "outputs");
-        for (int i = 0; i < pi->n_outputs; i++) {
-            cJSON *e = cJSON_CreateObject();
-            cJSON_AddStringToObject(e, "name", pi->outputs[i].name);
-            cJSON_AddStringToObject(e, "format", rt_format_name(gen_output_format(p, i, d->variant)));
-            cJSON_AddItemToObject(e, "clear", float_array(pi->outputs[i].clear, 4));
-            cJSON_AddItemToArray(outs, e);
+    const gen_pass_table *t = d->table;
+    for (int p = 0; p < t->n_passes; p++) {
+        cJSON *o = pass_json(d, p);
+        if (!o) {
+            cJSON_Delete(root);
+            return NULL;
         }
-        cJSON *ins = cJSON_AddArrayToObject(o, "inputs");
-        for (int i = 0; i < pi->n_inputs; i++) {
-            cJSON *e = cJSON_CreateObject();
-            cJSON_AddNumberToObject(e, "binding", RS_BINDING_FIRST_INPUT + i);
-            cJSON_AddStringToObject(e, "pass", pi->inputs[i].pass);
-            cJSON_AddStringToObject(e, "attachment", pi->inputs[i].attachment);
-            cJSON_AddStringToObject(e, "sampler", pi->inputs[i].sampler);
-            cJSON_AddItemToArray(ins, e);
-        }
-        cJSON *sh = cJSON_AddObjectToObject(o, "shaders");
-        cJSON_AddItemToObject(sh, "vert", stage_json(&d->stages[p][0], d->glsl410));
-        cJSON_AddItemToObject(sh, "frag", stage_json(&d->stages[p][1], d->glsl410));
         cJSON_AddItemToArray(passes, o);
     }
+    cJSON *ov = cJSON_AddArrayToObject(root, "overview");
+    for (int p = 0; p < t->n_passes; p++)
+        for (int i = 0; i < t->passes[p].n_panels; i++) {
+            cJSON *e = cJSON_CreateObject();
+            cJSON_AddStringToObject(e, "pass", t->passes[p].name);
+            cJSON_AddStringToObject(e, "attachment", t->passes[p].panels[i].attachment);
+            cJSON_AddStringToObject(e, "label", t->passes[p].panels[i].label);
+            cJSON_AddItemToArray(ov, e);
+        }
     char *txt = cJSON_Print(root);
     cJSON_Delete(root);
     char *out = rs_sprintf("%s\n", txt);

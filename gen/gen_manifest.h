@@ -1,5 +1,6 @@
-/* gen_manifest.h — the pass table of the generator and the manifest writer
- * (docs/manifest.md). The reader is src/manifest.c (src/manifest.h). */
+/* gen_manifest.h — the manifest writer (docs/manifest.md): the pass table
+ * (pass_table.h) resolved for one variant, with its shader files. The reader
+ * is src/manifest.c (src/manifest.h). */
 #ifndef RSMC_GEN_MANIFEST_H
 #define RSMC_GEN_MANIFEST_H
 
@@ -9,51 +10,10 @@
 
 #include "bake.h"
 #include "manifest.h"
+#include "pass_table.h"
 #include "variant.h"
 
-#define GEN_N_PASSES 5
 #define GEN_MAX_SUBST 24
-
-typedef struct gen_output_info {
-    const char *name;
-    rt_format format;
-    float clear[4];
-} gen_output_info;
-
-typedef struct gen_input_info {
-    const char *pass;       /* earlier pass */
-    const char *attachment; /* its output */
-    const char *sampler;    /* GLSL sampler name */
-} gen_input_info;
-
-/* One pass: its templates, targets, inputs and the placeholders its
- * templates must use (each list NULL-terminated). */
-typedef struct gen_pass_info {
-    const char *name;
-    rt_draw_kind draw;
-    rt_size_kind size;
-    int uses_material;
-    int has_params;            /* reads the Params buffer in dynamic mode */
-    const char *vert_template; /* "scene.vert" / "fullscreen.vert" */
-    const char *frag_template; /* "ssao.frag" */
-    const char *vert_subst[GEN_MAX_SUBST];
-    const char *frag_subst[GEN_MAX_SUBST];
-    int n_outputs;
-    gen_output_info outputs[RT_MAX_ATTACHMENTS];
-    int n_inputs;
-    gen_input_info inputs[RT_MAX_INPUTS];
-} gen_pass_info;
-
-extern const gen_pass_info gen_passes[GEN_N_PASSES];
-/* Size kind of pass P for variant V: gen_passes[P].size, except the ssao
- * pass at ssao.scale 0.5 / 0.25 (screen_half / screen_quarter). */
-rt_size_kind gen_pass_size(int pass, const rs_variant *v);
-/* Format of output OUTPUT of pass P for variant V: the table's, except the
- * scene passes' position (attachments.position) and lightpos
- * (attachments.lightpos), which may be rgba16f. */
-rt_format gen_output_format(int pass, int output, const rs_variant *v);
-/* Every template file, in hashing order (NULL-terminated). */
-extern const char *const gen_template_files[];
 
 /* Dynamic mode: layout of the Params buffer (std430, binding 3). */
 #define GEN_PARAMS_MAX_POINTS 1024
@@ -88,11 +48,15 @@ typedef struct gen_manifest_desc {
     int optimize;
     const rs_variant *variant;
     const rs_bake *bake;
-    gen_stage_files stages[GEN_N_PASSES][2]; /* [pass][0 vert, 1 frag] */
+    const gen_pass_table *table;
+    gen_stage_files stages[RT_MAX_PASSES][2]; /* [pass][0 vert, 1 frag] */
+    int uses_params[RT_MAX_PASSES];           /* its fragment template uses @PARAMS_BLOCK@ */
     char params_hash[17];
 } gen_manifest_desc;
 
-/* Builds the manifest text (cJSON_Print, trailing newline), malloc'd. */
+/* Builds the manifest text (cJSON_Print, trailing newline), malloc'd; NULL
+ * after one message when a size rule or format does not resolve for the
+ * variant. */
 char *gen_manifest_text(const gen_manifest_desc *d);
 
 #endif

@@ -16,6 +16,8 @@ typedef struct spec_state {
     char **files;
     int n_files;
     char *used; /* one flag per subst */
+    gen_subst *resolved; /* placeholders answered by d->resolve, owned */
+    int n_resolved;
 } spec_state;
 
 static const char *display_dir(const gen_spec_desc *d)
@@ -98,6 +100,27 @@ static int is_version_line(const char *line, size_t n)
 
 static int process_file(spec_state *s, const char *name, char *text, int depth);
 
+/* The resolver's text for the placeholder NAME (LEN bytes), asked once and
+ * kept; NULL when there is no resolver or it does not know NAME. */
+static const char *resolve(spec_state *s, const char *name, size_t len)
+{
+    for (int k = 0; k < s->n_resolved; k++)
+        if (strlen(s->resolved[k].name) == len && !memcmp(s->resolved[k].name, name, len))
+            return s->resolved[k].value;
+    if (!s->d->resolve || len > 64)
+        return NULL;
+    char key[65];
+    memcpy(key, name, len);
+    key[len] = '\0';
+    char *value = s->d->resolve(key, s->d->resolve_user);
+    if (!value)
+        return NULL;
+    s->resolved = rs_realloc(s->resolved, (size_t)(s->n_resolved + 1) * sizeof *s->resolved);
+    s->resolved[s->n_resolved].name = rs_strdup(key);
+    s->resolved[s->n_resolved].value = value;
+    return s->resolved[s->n_resolved++].value;
+}
+
 /* Substitutes placeholders of one line (without its '\n') into DST. */
 static int subst_line(spec_state *s, const char *line, size_t n, int file, int lineno, rs_buf *dst)
 {
@@ -123,14 +146,18 @@ static int subst_line(spec_state *s, const char *line, size_t n, int file, int l
                     break;
                 }
         }
-        if (found < 0) {
+        const char *value = found >= 0 ? d->subst[found].value : NULL;
+        if (found < 0 && e < n && line[e] == '@' && len > 0)
+            value = resolve(s, line + a + 1, len);
+        if (found < 0 && !value) {
             int shown = (int)(len > 64 ? 64 : len);
             rs_error("%s:%d: unknown placeholder @%.*s%s", s->files[file], lineno, shown, line + a + 1,
                      (e < n && line[e] == '@') ? "@" : "");
             return RS_ERR;
         }
-        s->used[found] = 1;
-        rs_buf_puts(dst, d->subst[found].value ? d->subst[found].value : "");
+        if (found >= 0)
+            s->used[found] = 1;
+        rs_buf_puts(dst, value ? value : "");
         i = e + 1;
     }
     return RS_OK;
@@ -210,6 +237,11 @@ int gen_specialize(const gen_spec_desc *d, gen_spec_out *out)
             rc = RS_ERR;
         }
     free(s.used);
+    for (int k = 0; k < s.n_resolved; k++) {
+        free((char *)s.resolved[k].name);
+        free((char *)s.resolved[k].value);
+    }
+    free(s.resolved);
     out->lines = s.lines;
     out->n_lines = s.n_lines;
     out->files = s.files;

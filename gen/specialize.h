@@ -30,6 +30,10 @@ typedef struct gen_source {
     const char *text;
 } gen_source;
 
+/* Asked for a placeholder NAME that SUBST does not list: its text,
+ * malloc'd (the specializer frees it), or NULL for a name nobody knows. */
+typedef char *(*gen_subst_resolver)(const char *name, void *user);
+
 /* Defaults (zero): glsl_version 450, display "templates". */
 typedef struct gen_spec_desc {
     const char *template_name; /* "ssao.frag" */
@@ -39,6 +43,8 @@ typedef struct gen_spec_desc {
     int n_sources;
     const gen_subst *subst;
     int n_subst;
+    gen_subst_resolver resolve; /* optional: placeholders not in SUBST (each asked once) */
+    void *resolve_user;
     int glsl_version;        /* 450 or 410 */
     const char *variant_key; /* for the header comment ("" if NULL) */
     const char *generator_version;

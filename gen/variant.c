@@ -835,3 +835,12 @@ const char *const *rs_variant_keys(void)
             keys[i] = params[i].key;
     return keys;
 }
+
+int rs_variant_value_text(const rs_variant *v, const char *key, char *buf, size_t cap)
+{
+    const param *p = find_param(key);
+    if (!p)
+        return RS_ERR;
+    value_text(v, p, buf, cap);
+    return RS_OK;
+}

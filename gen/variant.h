@@ -21,6 +21,7 @@
 #define RSMC_VARIANT_H
 
 #include <cjson/cJSON.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #define RS_PATH_MAX 1024
@@ -91,5 +92,8 @@ int rs_variant_from_json(rs_variant *v, const cJSON *obj, const char *origin);
 char *rs_variant_canonical(const rs_variant *v);
 /* List of all keys, NULL-terminated (for docs, sweeps and tests). */
 const char *const *rs_variant_keys(void);
+/* The value of KEY as the text rs_variant_canonical writes ("0.5",
+ * "rgba16f", "true"); RS_ERR for an unknown key. */
+int rs_variant_value_text(const rs_variant *v, const char *key, char *buf, size_t cap);
 
 #endif

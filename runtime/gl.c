@@ -108,6 +108,8 @@ static GLenum fmt_internal(rt_format f)
         return GL_R16F;
     case RT_FMT_D32F:
         return GL_DEPTH_COMPONENT32F;
+    case RT_FMT_RGBA8:
+        return GL_RGBA8;
     default:
         return 0;
     }

@@ -222,6 +222,29 @@ static int load_inputs(const char *run, const rt_pass_desc *p, int pw, int ph, r
     return rc;
 }
 
+/* The passes --inputs-from takes from a run: those that draw the scene, which
+ * must all come before the first fullscreen pass (the screen-space passes
+ * are what it bisects). *N = their count. */
+static int scene_prefix(const rt_manifest *m, const char *shaders, int *n)
+{
+    *n = 0;
+    while (*n < m->n_passes && m->passes[*n].draw != RT_DRAW_FULLSCREEN)
+        (*n)++;
+    if (*n == 0 || *n == m->n_passes) {
+        rs_error("%s/manifest.json: passes: --inputs-from needs scene passes followed by fullscreen passes",
+                 shaders);
+        return RS_ERR;
+    }
+    for (int i = *n; i < m->n_passes; i++)
+        if (m->passes[i].draw != RT_DRAW_FULLSCREEN) {
+            rs_error("%s/manifest.json: pass '%s' draws the scene after a fullscreen pass: --inputs-from "
+                     "needs the scene passes first",
+                     shaders, m->passes[i].name);
+            return RS_ERR;
+        }
+    return RS_OK;
+}
+
 /* ---- output ----------------------------------------------------------------- */
 
 static int write_previews(const char *dir, const rt_pass_desc *p, const rs_layer *ls)
@@ -242,27 +265,18 @@ static int write_previews(const char *dir, const rt_pass_desc *p, const rs_layer
     return RS_OK;
 }
 
-static const rs_layer *find_layer(const rt_manifest *m, rs_layer *const *layers, const char *pass,
-                                  const char *att)
-{
-    int p = rt_manifest_pass(m, pass);
-    if (p < 0)
-        return NULL;
-    int a = rt_manifest_attachment(&m->passes[p], att);
-    return a < 0 ? NULL : &layers[p][a];
-}
-
+/* The manifest's overview panels (the pass table's "overview" entries). */
 static int write_overview(const char *dir, const rt_manifest *m, rs_layer *const *layers)
 {
-    const rs_layer *d = find_layer(m, layers, "rsm", "depth"),
-                   *pos = find_layer(m, layers, "rsm", "position"),
-                   *nrm = find_layer(m, layers, "rsm", "normal"),
-                   *flux = find_layer(m, layers, "rsm", "flux"),
-                   *col = find_layer(m, layers, "lighting", "color");
-    if (!d || !pos || !nrm || !flux || !col)
-        return RS_OK; /* a pass list without the five panels has no overview */
+    if (m->n_panels == 0)
+        return RS_OK; /* a pass table without panels has no overview */
+    rs_overview_panel panels[RT_MAX_PANELS];
+    for (int i = 0; i < m->n_panels; i++) {
+        panels[i].layer = &layers[m->panels[i].pass][m->panels[i].attachment];
+        panels[i].label = m->panels[i].label;
+    }
     char *path = rs_path_join(dir, "overview.png");
-    int rc = rs_overview_write(path, d, pos, nrm, flux, col, OVERVIEW_PANEL);
+    int rc = rs_overview_write(path, panels, m->n_panels, OVERVIEW_PANEL);
     free(path);
     return rc;
 }
@@ -455,7 +469,7 @@ int run_main(int argc, char **argv)
     rs_stage stage = {0};
     rt_device *dev = NULL;
     rs_layer *layers[RT_MAX_PASSES] = {0};
-    rs_layer inputs[2][RT_MAX_ATTACHMENTS];
+    rs_layer inputs[RT_MAX_PASSES][RT_MAX_ATTACHMENTS];
     int n_inputs_loaded = 0;
     run_stats st = {0};
     int have_m = 0, have_sc = 0, staged = 0, rc = RS_ERR;
@@ -502,14 +516,9 @@ int run_main(int argc, char **argv)
         goto done;
     int first_pass = 0;
     if (a.inputs_from) {
-        /* The G-buffer passes come from RUN; rendering resumes after them. */
-        int pr = rt_manifest_pass(&m, "rsm"), pg = rt_manifest_pass(&m, "gbuffer");
-        if (pr != 0 || pg != 1) {
-            rs_error("%s/manifest.json: passes: --inputs-from needs 'rsm' and 'gbuffer' as passes 1 and 2",
-                     a.shaders);
+        /* The scene passes come from RUN; rendering resumes after them. */
+        if (scene_prefix(&m, a.shaders, &first_pass) != RS_OK)
             goto done;
-        }
-        first_pass = 2;
         for (int i = 0; i < first_pass; i++) {
             int pw, ph;
             pass_size(&m.passes[i], w, h, rsm, &pw, &ph);

@@ -582,20 +582,17 @@ static VkFormat vk_format(rt_format f)
         return VK_FORMAT_R16_SFLOAT;
     case RT_FMT_D32F:
         return VK_FORMAT_D32_SFLOAT;
+    case RT_FMT_RGBA8:
+        return VK_FORMAT_R8G8B8A8_UNORM;
     default:
         return VK_FORMAT_UNDEFINED;
     }
 }
 
-static int is_half(rt_format f)
-{
-    return f == RT_FMT_RGBA16F || f == RT_FMT_R16F;
-}
-
 /* Bytes per texel in the Vulkan image (and in the staging buffer). */
 static size_t vk_texel_bytes(rt_format f)
 {
-    return (size_t)rt_format_channels(f) * (is_half(f) ? 2u : 4u);
+    return (size_t)rt_format_bytes(f);
 }
 
 VkImageLayout rt_vk_rest_layout(rt_format f)
@@ -1001,10 +998,14 @@ static int vk_read(rt_device *d, int pass, int att, float *dst)
     if (rt_vk_oneshot_end(d, ctx))
         return RS_ERR;
     size_t n = (size_t)im->w * im->h * (size_t)rt_format_channels(f);
-    if (is_half(f)) {
+    if (rt_format_channel_bytes(f) == 2) {
         const uint16_t *h = d->staging.map;
         for (size_t i = 0; i < n; i++)
             dst[i] = rs_half_to_float(h[i]);
+    } else if (rt_format_channel_bytes(f) == 1) {
+        const uint8_t *u = d->staging.map; /* unorm: k / 255, as GL reads it back */
+        for (size_t i = 0; i < n; i++)
+            dst[i] = (float)u[i] / 255.0f;
     } else {
         memcpy(dst, d->staging.map, n * sizeof(float));
     }
@@ -1021,10 +1022,16 @@ static int vk_upload(rt_device *d, int pass, int att, const float *data)
     snprintf(ctx, sizeof ctx, "pass '%s': upload '%s': ", d->m->passes[pass].name,
              d->m->passes[pass].outputs[att].name);
     size_t n = (size_t)im->w * im->h * (size_t)rt_format_channels(f);
-    if (is_half(f)) {
+    if (rt_format_channel_bytes(f) == 2) {
         uint16_t *h = d->staging.map;
         for (size_t i = 0; i < n; i++)
             h[i] = rs_float_to_half(data[i]);
+    } else if (rt_format_channel_bytes(f) == 1) {
+        uint8_t *u = d->staging.map; /* round to nearest, clamped to [0, 1] */
+        for (size_t i = 0; i < n; i++) {
+            float x = data[i] != data[i] ? 0.0f : data[i] < 0 ? 0.0f : data[i] > 1 ? 1.0f : data[i];
+            u[i] = (uint8_t)(x * 255.0f + 0.5f);
+        }
     } else {
         memcpy(d->staging.map, data, n * sizeof(float));
     }

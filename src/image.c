@@ -302,9 +302,9 @@ static int font_scale(int panel)
     return panel >= 160 ? 2 : 1;
 }
 
-void rs_overview_size(int panel, int *w, int *h)
+void rs_overview_size(int n_panels, int panel, int *w, int *h)
 {
-    *w = 5 * panel + 6 * GUTTER;
+    *w = n_panels * panel + (n_panels + 1) * GUTTER;
     *h = panel + 3 * GUTTER + 7 * font_scale(panel);
 }
 
@@ -392,27 +392,26 @@ static void draw_panel(sheet *s, int x0, int y0, int panel, const rs_layer *l, c
     free(src);
 }
 
-int rs_overview_write(const char *path, const rs_layer *rsm_depth, const rs_layer *rsm_pos,
-                      const rs_layer *rsm_normal, const rs_layer *rsm_flux, const rs_layer *final_color,
-                      int panel)
+int rs_overview_write(const char *path, const rs_overview_panel *panels, int n_panels, int panel)
 {
     if (panel < 8 || panel > 4096) {
         rs_error("%s: cannot write: overview panel=%d, want 8..4096", path, panel);
         return RS_ERR;
     }
-    const rs_layer *layers[5] = {rsm_depth, rsm_pos, rsm_normal, rsm_flux, final_color};
-    static const char *kinds[5] = {"depth", "position", "normal", "flux", "color"};
-    static const char *labels[5] = {"RSM DEPTH", "RSM POSITION", "RSM NORMAL", "RSM FLUX", "FINAL"};
+    if (n_panels < 1 || n_panels > RS_OVERVIEW_MAX_PANELS) {
+        rs_error("%s: cannot write: %d overview panels, want 1..%d", path, n_panels, RS_OVERVIEW_MAX_PANELS);
+        return RS_ERR;
+    }
     sheet s;
-    rs_overview_size(panel, &s.w, &s.h);
+    rs_overview_size(n_panels, panel, &s.w, &s.h);
     s.px = rs_malloc((size_t)s.w * (size_t)s.h * 3);
     for (size_t i = 0; i < (size_t)s.w * (size_t)s.h; i++)
         memcpy(s.px + 3 * i, GUTTER_RGB, 3);
     int scale = font_scale(panel);
-    for (int p = 0; p < 5; p++) {
+    for (int p = 0; p < n_panels; p++) {
         int x0 = GUTTER + p * (panel + GUTTER);
-        draw_panel(&s, x0, GUTTER, panel, layers[p], kinds[p]);
-        draw_text(&s, x0, panel, 2 * GUTTER + panel, labels[p], scale);
+        draw_panel(&s, x0, GUTTER, panel, panels[p].layer, NULL);
+        draw_text(&s, x0, panel, 2 * GUTTER + panel, panels[p].label ? panels[p].label : "", scale);
     }
     int rc = rs_png_write(path, s.w, s.h, 3, s.px);
     free(s.px);

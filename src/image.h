@@ -72,17 +72,22 @@ int rs_png_read(const char *path, int *w, int *h, int *comps, uint8_t **pixels);
  * lightpos, position, normal, depth, albedo, flux, emissive, color, ao). */
 void rs_preview(const rs_layer *l, const char *kind, uint8_t *out);
 
-/* The five-panel sheet (source figure 1): RSM depth, RSM position, RSM
- * normal, RSM flux, final image, each scaled to fit PANEL x PANEL (aspect
- * kept, box filter when shrinking, nearest when enlarging), side by side
- * with RS_OVERVIEW_GUTTER-pixel dark gutters around and between them and a
- * label strip (built-in 5x7 font) under them. A NULL layer leaves its panel
- * empty. Image size: rs_overview_size(). RGB PNG. */
+/* The overview sheet: N panels (the pass table's "overview" entries; by
+ * default the source's figure 1: RSM depth, position, normal, flux and the
+ * final image), each scaled to fit PANEL x PANEL (aspect kept, box filter
+ * when shrinking, nearest when enlarging), side by side with
+ * RS_OVERVIEW_GUTTER-pixel dark gutters around and between them and a
+ * label strip (built-in 5x7 font) under them. Each panel is previewed by
+ * its layer's name (rs_preview with KIND NULL); a NULL layer leaves its
+ * panel empty. Image size: rs_overview_size(). RGB PNG. */
 #define RS_OVERVIEW_GUTTER 4
-void rs_overview_size(int panel, int *w, int *h);
-int rs_overview_write(const char *path, const rs_layer *rsm_depth, const rs_layer *rsm_pos,
-                      const rs_layer *rsm_normal, const rs_layer *rsm_flux, const rs_layer *final_color,
-                      int panel);
+#define RS_OVERVIEW_MAX_PANELS 16
+typedef struct rs_overview_panel {
+    const rs_layer *layer;
+    const char *label;
+} rs_overview_panel;
+void rs_overview_size(int n_panels, int panel, int *w, int *h);
+int rs_overview_write(const char *path, const rs_overview_panel *panels, int n_panels, int panel);
 
 /* Heat map of per-pixel errors (w*h floats, row order kept) to 8-bit RGB:
  * t = err / scale clamped to [0,1] along black -> blue -> red -> yellow ->

@@ -18,8 +18,19 @@ static const struct {
 } formats[RT_FMT_COUNT] = {
     [RT_FMT_RGBA32F] = {"rgba32f", 4, 0, 16}, [RT_FMT_RGBA16F] = {"rgba16f", 4, 0, 8},
     [RT_FMT_R32F] = {"r32f", 1, 0, 4},        [RT_FMT_R16F] = {"r16f", 1, 0, 2},
-    [RT_FMT_D32F] = {"d32f", 1, 1, 4},
+    [RT_FMT_D32F] = {"d32f", 1, 1, 4},        [RT_FMT_RGBA8] = {"rgba8", 4, 0, 4},
 };
+
+const char *rt_format_names(void)
+{
+    return "rgba32f, rgba16f, r32f, r16f, d32f, rgba8";
+}
+
+int rt_format_channel_bytes(rt_format f)
+{
+    int ch = rt_format_channels(f);
+    return ch ? rt_format_bytes(f) / ch : 0;
+}
 
 const char *rt_format_name(rt_format f)
 {
@@ -283,17 +294,9 @@ static int load_pass(const loader *L, rt_manifest *m, const cJSON *po, int index
                  draw ? draw : "(missing)");
         return RS_ERR;
     }
-    if (size && !strcmp(size, "rsm"))
-        p->size = RT_SIZE_RSM;
-    else if (size && !strcmp(size, "screen"))
-        p->size = RT_SIZE_SCREEN;
-    else if (size && !strcmp(size, "screen_half"))
-        p->size = RT_SIZE_SCREEN_HALF;
-    else if (size && !strcmp(size, "screen_quarter"))
-        p->size = RT_SIZE_SCREEN_QUARTER;
-    else {
-        rs_error("%s: pass '%s': size=%s, want rsm, screen, screen_half or screen_quarter", L->mpath, name,
-                 size ? size : "(missing)");
+    if (rt_size_from_name(size, &p->size) != RS_OK) {
+        rs_error("%s: pass '%s': size=%s, want screen, rsm, screen_half, screen_quarter, rsm_half or rsm_quarter",
+                 L->mpath, name, size ? size : "(missing)");
         return RS_ERR;
     }
     if (get_bool(po, "uses_material", &p->uses_material) != RS_OK ||
@@ -361,6 +364,32 @@ static int load_pass(const loader *L, rt_manifest *m, const cJSON *po, int index
     return RS_OK;
 }
 
+/* "overview": [{pass, attachment, label}...], the panels of overview.png. */
+static int load_panels(const loader *L, rt_manifest *m, const cJSON *root)
+{
+    const cJSON *ov = cJSON_GetObjectItemCaseSensitive(root, "overview");
+    if (!cJSON_IsArray(ov) || cJSON_GetArraySize(ov) > RT_MAX_PANELS) {
+        rs_error("%s: overview: want an array of at most %d panels", L->mpath, RT_MAX_PANELS);
+        return RS_ERR;
+    }
+    const cJSON *it;
+    cJSON_ArrayForEach(it, ov)
+    {
+        rt_panel_desc *pd = &m->panels[m->n_panels];
+        const char *pass = get_str(it, "pass"), *att = get_str(it, "attachment"), *label = get_str(it, "label");
+        pd->pass = pass ? rt_manifest_pass(m, pass) : -1;
+        pd->attachment = pd->pass >= 0 && att ? rt_manifest_attachment(&m->passes[pd->pass], att) : -1;
+        if (pd->attachment < 0 || !label || strlen(label) >= sizeof pd->label) {
+            rs_error("%s: overview %d: %s.%s is not an output of a pass", L->mpath, m->n_panels,
+                     pass ? pass : "?", att ? att : "?");
+            return RS_ERR;
+        }
+        snprintf(pd->label, sizeof pd->label, "%s", label);
+        m->n_panels++;
+    }
+    return RS_OK;
+}
+
 static int load_root(const loader *L, rt_manifest *m, const cJSON *root)
 {
     if (!cJSON_IsObject(root))
@@ -403,6 +432,8 @@ static int load_root(const loader *L, rt_manifest *m, const cJSON *root)
         if (load_pass(L, m, po, i) != RS_OK)
             return RS_ERR;
     }
+    if (load_panels(L, m, root) != RS_OK)
+        return RS_ERR;
     const cJSON *pb = cJSON_GetObjectItemCaseSensitive(root, "params_blob");
     if (m->dynamic) {
         const char *file = get_str(pb, "file");
@@ -422,41 +453,46 @@ static int load_root(const loader *L, rt_manifest *m, const cJSON *root)
     return RS_OK;
 }
 
+static const struct {
+    const char *name;
+    int rsm, div;
+} sizes[RT_SIZE_COUNT] = {
+    [RT_SIZE_SCREEN] = {"screen", 0, 1},         [RT_SIZE_RSM] = {"rsm", 1, 1},
+    [RT_SIZE_SCREEN_HALF] = {"screen_half", 0, 2}, [RT_SIZE_SCREEN_QUARTER] = {"screen_quarter", 0, 4},
+    [RT_SIZE_RSM_HALF] = {"rsm_half", 1, 2},       [RT_SIZE_RSM_QUARTER] = {"rsm_quarter", 1, 4},
+};
+
 const char *rt_size_name(rt_size_kind k)
 {
-    switch (k) {
-    case RT_SIZE_RSM:
-        return "rsm";
-    case RT_SIZE_SCREEN_HALF:
-        return "screen_half";
-    case RT_SIZE_SCREEN_QUARTER:
-        return "screen_quarter";
-    case RT_SIZE_SCREEN:
-        break;
-    }
-    return "screen";
+    return (unsigned)k < RT_SIZE_COUNT ? sizes[k].name : "screen";
+}
+
+int rt_size_from_name(const char *s, rt_size_kind *out)
+{
+    for (int i = 0; i < RT_SIZE_COUNT; i++)
+        if (s && !strcmp(s, sizes[i].name)) {
+            *out = (rt_size_kind)i;
+            return RS_OK;
+        }
+    return RS_ERR;
 }
 
 int rt_size_divisor(rt_size_kind k)
 {
-    switch (k) {
-    case RT_SIZE_RSM:
-        return 0;
-    case RT_SIZE_SCREEN_HALF:
-        return 2;
-    case RT_SIZE_SCREEN_QUARTER:
-        return 4;
-    case RT_SIZE_SCREEN:
-        break;
-    }
-    return 1;
+    return (unsigned)k < RT_SIZE_COUNT ? sizes[k].div : 1;
+}
+
+int rt_size_is_rsm(rt_size_kind k)
+{
+    return (unsigned)k < RT_SIZE_COUNT && sizes[k].rsm;
 }
 
 void rt_size_extent(rt_size_kind k, int w, int h, int rsm, int *pw, int *ph)
 {
     int d = rt_size_divisor(k);
-    *pw = d ? (w + d - 1) / d : rsm;
-    *ph = d ? (h + d - 1) / d : rsm;
+    int bw = rt_size_is_rsm(k) ? rsm : w, bh = rt_size_is_rsm(k) ? rsm : h;
+    *pw = (bw + d - 1) / d;
+    *ph = (bh + d - 1) / d;
 }
 
 int rt_manifest_load(const char *dir, rt_manifest *m)

@@ -11,7 +11,8 @@
 #include "bake.h"
 #include "variant.h"
 
-#define RT_MAX_PASSES 8
+#define RT_MAX_PASSES 16
+#define RT_MAX_PANELS 8
 #define RT_MAX_ATTACHMENTS 8
 #define RT_MAX_INPUTS 16
 
@@ -21,20 +22,33 @@ typedef enum {
     RT_FMT_R32F,
     RT_FMT_R16F,
     RT_FMT_D32F,
+    RT_FMT_RGBA8, /* unorm: values in [0, 1], read back as floats k/255 */
     RT_FMT_COUNT
 } rt_format;
 
-/* "rgba32f" "rgba16f" "r32f" "r16f" "d32f" */
+/* "rgba32f" "rgba16f" "r32f" "r16f" "d32f" "rgba8" */
 const char *rt_format_name(rt_format f);
+/* Every name, comma-separated, for messages. */
+const char *rt_format_names(void);
 int rt_format_from_name(const char *s, rt_format *out);
 int rt_format_channels(rt_format f); /* 4 or 1 */
 int rt_format_is_depth(rt_format f);
 int rt_format_bytes(rt_format f); /* bytes per texel */
+int rt_format_channel_bytes(rt_format f); /* 4 (32-bit float), 2 (half) or 1 (unorm8) */
 
 typedef enum { RT_DRAW_SCENE_LIGHT = 0, RT_DRAW_SCENE_CAMERA, RT_DRAW_FULLSCREEN } rt_draw_kind;
 /* "screen", "rsm", "screen_half" (ceil(w/2) x ceil(h/2)), "screen_quarter"
- * (ceil(w/4) x ceil(h/4)); the ssao pass at ssao.scale 0.5 / 0.25. */
-typedef enum { RT_SIZE_SCREEN = 0, RT_SIZE_RSM, RT_SIZE_SCREEN_HALF, RT_SIZE_SCREEN_QUARTER } rt_size_kind;
+ * (ceil(w/4) x ceil(h/4)), "rsm_half", "rsm_quarter": a size rule of the
+ * pass table resolved for a variant (the ssao pass at ssao.scale 0.5 / 0.25). */
+typedef enum {
+    RT_SIZE_SCREEN = 0,
+    RT_SIZE_RSM,
+    RT_SIZE_SCREEN_HALF,
+    RT_SIZE_SCREEN_QUARTER,
+    RT_SIZE_RSM_HALF,
+    RT_SIZE_RSM_QUARTER,
+    RT_SIZE_COUNT
+} rt_size_kind;
 
 typedef struct rt_attachment_desc {
     char name[32]; /* "position" ... ; depth attachments are named "depth" */
@@ -59,7 +73,7 @@ typedef struct rt_stage_code {
 } rt_stage_code;
 
 typedef struct rt_pass_desc {
-    char name[32]; /* "rsm" "gbuffer" "ssao" "blur" "lighting" */
+    char name[32]; /* as the pass table names it */
     rt_draw_kind draw;
     rt_size_kind size;
     int uses_material; /* bindings 1 and 2 (scene passes) */
@@ -71,6 +85,12 @@ typedef struct rt_pass_desc {
     rt_stage_code vert, frag;
 } rt_pass_desc;
 
+/* One panel of overview.png (manifest "overview"), in sheet order. */
+typedef struct rt_panel_desc {
+    int pass, attachment; /* indices */
+    char label[32];
+} rt_panel_desc;
+
 typedef struct rt_manifest {
     char dir[1024];
     char generator_version[32];
@@ -80,6 +100,8 @@ typedef struct rt_manifest {
     rs_bake sets;         /* the baked constants (for the CPU reference) */
     int n_passes;
     rt_pass_desc passes[RT_MAX_PASSES];
+    int n_panels;
+    rt_panel_desc panels[RT_MAX_PANELS];
     void *params_blob; /* dynamic mode: bytes of the Params buffer (binding 3); else NULL */
     size_t params_blob_size;
 } rt_manifest;
@@ -91,10 +113,12 @@ void rt_manifest_free(rt_manifest *m);
 /* Index of the pass named NAME, or -1; index of its attachment, or -1. */
 int rt_manifest_pass(const rt_manifest *m, const char *name);
 int rt_manifest_attachment(const rt_pass_desc *p, const char *name);
-/* Manifest name of a size kind ("screen" ...). */
+/* Manifest name of a size kind ("screen" ...); its kind by name (RS_ERR if none). */
 const char *rt_size_name(rt_size_kind k);
-/* Screen divisor of a size kind: 1 screen, 2 half, 4 quarter (0 for rsm). */
+int rt_size_from_name(const char *s, rt_size_kind *out);
+/* Divisor of a size kind: 1 full, 2 half, 4 quarter; whether it scales the RSM. */
 int rt_size_divisor(rt_size_kind k);
+int rt_size_is_rsm(rt_size_kind k);
 /* Width and height of a pass of kind K for a W x H screen and an RSM of RSM texels. */
 void rt_size_extent(rt_size_kind k, int w, int h, int rsm, int *pw, int *ph);
 

@@ -16,7 +16,7 @@
 #define RS_EXIT_BAD_INPUT 2
 #define RS_PRINTF(a, b) __attribute__((format(printf, a, b)))
 #define RS_COUNT(a) (sizeof(a) / sizeof((a)[0]))
-#define RS_VERSION "0.2.0"
+#define RS_VERSION "0.3.0"
 
 /* Prints "rsmc: <msg>\n" to stderr. Only the first call per process prints
  * unless rs_error_reset() is called (one line per failure). */

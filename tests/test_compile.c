@@ -23,6 +23,7 @@
 
 static char tdir[1024];
 static char tmp_root[256];
+static gen_pass_table table; /* templates/passes.ini */
 
 static int setup(void **state)
 {
@@ -33,7 +34,7 @@ static int setup(void **state)
     if (!mkdtemp(tmp_root))
         return -1;
     gen_compile_init();
-    return 0;
+    return gen_pass_table_load(tdir, "templates", &table) == RS_OK ? 0 : -1;
 }
 
 static int teardown(void **state)
@@ -82,11 +83,14 @@ static void check_manifest(const char *dir, const rs_variant *v, const gen_optio
     assert_string_equal(m.variant_key, key);
     assert_string_equal(m.generator_version, RS_VERSION);
     assert_int_equal(m.dynamic, o->dynamic);
-    assert_int_equal(m.n_passes, 5);
-    const char *names[5] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
-    for (int i = 0; i < 5; i++) {
-        assert_string_equal(m.passes[i].name, names[i]);
-        assert_int_equal(rt_manifest_pass(&m, names[i]), i);
+    /* the manifest carries the pass table, in its order */
+    assert_int_equal(m.n_passes, table.n_passes);
+    for (int i = 0; i < m.n_passes; i++) {
+        assert_string_equal(m.passes[i].name, table.passes[i].name);
+        assert_int_equal(rt_manifest_pass(&m, table.passes[i].name), i);
+        assert_int_equal(m.passes[i].draw, table.passes[i].draw);
+        assert_int_equal(m.passes[i].n_outputs, table.passes[i].n_outputs);
+        assert_int_equal(m.passes[i].n_inputs, table.passes[i].n_inputs);
         assert_non_null(m.passes[i].vert.glsl);
         assert_non_null(m.passes[i].frag.glsl);
         assert_true(m.passes[i].vert.spv_vk_words > 5 && m.passes[i].frag.spv_gl_words > 5);
@@ -98,7 +102,7 @@ static void check_manifest(const char *dir, const rs_variant *v, const gen_optio
         assert_int_equal(
             gen_validate_spv(GEN_TARGET_GL_SPV, m.passes[i].frag.spv_gl, m.passes[i].frag.spv_gl_words, NULL),
             RS_OK);
-        assert_int_equal(m.passes[i].uses_params, o->dynamic && i >= 2);
+        assert_int_equal(m.passes[i].uses_params, o->dynamic && m.passes[i].draw == RT_DRAW_FULLSCREEN);
         assert_non_null(strstr(m.passes[i].frag.glsl, key));
         if (o->glsl410) {
             assert_non_null(m.passes[i].frag.glsl410);
@@ -107,10 +111,14 @@ static void check_manifest(const char *dir, const rs_variant *v, const gen_optio
             assert_null(m.passes[i].frag.glsl410);
         }
     }
+    /* the bundled table's passes: formats and inputs as docs/manifest.md */
+    int irsm = rt_manifest_pass(&m, "rsm"), igb = rt_manifest_pass(&m, "gbuffer"),
+        issao = rt_manifest_pass(&m, "ssao"), iblur = rt_manifest_pass(&m, "blur"),
+        ili = rt_manifest_pass(&m, "lighting");
+    assert_true(irsm >= 0 && igb >= 0 && issao >= 0 && iblur >= 0 && ili >= 0);
     /* fullscreen vertex shader: gl_VertexID for GL */
-    assert_non_null(strstr(m.passes[2].vert.glsl, "gl_VertexID"));
-    /* formats and inputs as docs/manifest.md */
-    const rt_pass_desc *rsm = &m.passes[0], *gb = &m.passes[1], *li = &m.passes[4];
+    assert_non_null(strstr(m.passes[issao].vert.glsl, "gl_VertexID"));
+    const rt_pass_desc *rsm = &m.passes[irsm], *gb = &m.passes[igb], *li = &m.passes[ili];
     assert_int_equal(rsm->draw, RT_DRAW_SCENE_LIGHT);
     assert_int_equal(rsm->size, RT_SIZE_RSM);
     assert_int_equal(gb->draw, RT_DRAW_SCENE_CAMERA);
@@ -121,17 +129,17 @@ static void check_manifest(const char *dir, const rs_variant *v, const gen_optio
     assert_true(rsm->outputs[3].clear[0] == 1.0f);
     assert_int_equal(rt_manifest_attachment(gb, "emissive"), 4);
     assert_int_equal(gb->outputs[3].format, RT_FMT_RGBA32F);
-    assert_int_equal(m.passes[2].outputs[0].format, RT_FMT_R16F);
-    assert_true(m.passes[2].outputs[0].clear[0] == 1.0f);
+    assert_int_equal(m.passes[issao].outputs[0].format, RT_FMT_R16F);
+    assert_true(m.passes[issao].outputs[0].clear[0] == 1.0f);
     assert_int_equal(li->outputs[0].format, RT_FMT_RGBA16F);
     assert_int_equal(li->n_inputs, 11);
     assert_int_equal(li->inputs[0].binding, 4);
     assert_int_equal(li->inputs[10].binding, 14);
-    assert_int_equal(li->inputs[10].pass, 3);
-    assert_int_equal(li->inputs[9].pass, 0);
+    assert_int_equal(li->inputs[10].pass, iblur);
+    assert_int_equal(li->inputs[9].pass, irsm);
     assert_int_equal(li->inputs[9].attachment, 3);
     assert_string_equal(li->inputs[6].sampler, "rsm_position");
-    assert_int_equal(m.passes[3].inputs[0].pass, 2);
+    assert_int_equal(m.passes[iblur].inputs[0].pass, issao);
     /* sets and parameters came back exactly */
     rs_bake b;
     memset(&b, 0, sizeof b);
@@ -210,7 +218,8 @@ static void test_matrix(void **state)
         for (int i = 0; cases[c].sets[i]; i++)
             assert_int_equal(rs_variant_set_kv(&v, cases[c].sets[i], "--set"), RS_OK);
         assert_int_equal(rs_variant_validate(&v), RS_OK);
-        gen_options o = {.template_dir = tdir,
+        gen_options o = {.passes = &table,
+                         .template_dir = tdir,
                          .display = "templates",
                          .dynamic = cases[c].dynamic,
                          .glsl410 = cases[c].glsl410,
@@ -238,7 +247,8 @@ static void test_keys_and_determinism(void **state)
     (void)state;
     rs_variant v;
     rs_variant_defaults(&v);
-    gen_options o = {.template_dir = tdir, .display = "templates"};
+    gen_options o = {.passes = &table,
+                         .template_dir = tdir, .display = "templates"};
     char k1[17], k2[17], k3[17], k4[17];
     char *d1 = gen_into("det1", &v, &o, k1);
     char *d2 = gen_into("det2", &v, &o, k2);
@@ -279,7 +289,8 @@ static void test_tamper_and_version(void **state)
     (void)state;
     rs_variant v;
     rs_variant_defaults(&v);
-    gen_options o = {.template_dir = tdir, .display = "templates"};
+    gen_options o = {.passes = &table,
+                         .template_dir = tdir, .display = "templates"};
     char key[17];
     char *dir = gen_into("tamper", &v, &o, key);
     rt_manifest m;
@@ -320,7 +331,8 @@ static void test_optimize(void **state)
     (void)state;
     rs_variant v;
     rs_variant_defaults(&v);
-    gen_options o = {.template_dir = tdir, .display = "templates"};
+    gen_options o = {.passes = &table,
+                         .template_dir = tdir, .display = "templates"};
     char k1[17], k2[17];
     char *d1 = gen_into("plain", &v, &o, k1);
     o.optimize = 1;

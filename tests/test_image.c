@@ -590,11 +590,13 @@ static void test_overview(void **state)
     for (int i = 0; i < 40 * 20; i++)
         set_px(&col, i, 0, 1, 0, 1);
     char *path = tmp_path("overview.png");
-    assert_int_equal(rs_overview_write(path, &d, &pos, &nrm, &flux, &col, P), RS_OK);
+    const rs_overview_panel panels[5] = {
+        {&d, "RSM DEPTH"}, {&pos, "RSM POSITION"}, {&nrm, "RSM NORMAL"}, {&flux, "RSM FLUX"}, {&col, "FINAL"}};
+    assert_int_equal(rs_overview_write(path, panels, 5, P), RS_OK);
     int w, h, c, ew, eh;
     uint8_t *px = NULL;
     assert_int_equal(rs_png_read(path, &w, &h, &c, &px), RS_OK);
-    rs_overview_size(P, &ew, &eh);
+    rs_overview_size(5, P, &ew, &eh);
     assert_int_equal(w, 5 * P + 6 * RS_OVERVIEW_GUTTER);
     assert_int_equal(w, ew);
     assert_int_equal(h, eh);

@@ -194,7 +194,7 @@ static void test_float_literals_round_trip(void **state)
     memset(&b, 0, sizeof b);
     assert_int_equal(rs_bake_build(&v, &b), RS_OK);
     gen_options o = {.template_dir = "templates"};
-    char *text = gen_subst_value("RSM_POINTS", 4, GEN_TARGET_GL_GLSL, &o, &v, &b);
+    char *text = gen_subst_value("RSM_POINTS", NULL, GEN_TARGET_GL_GLSL, &o, &v, &b);
     assert_non_null(text);
     assert_non_null(strstr(text, "const vec2 RSM_POINTS[151] = vec2[]("));
     const char *p = strstr(text, "vec2[](") + 7;
@@ -216,7 +216,7 @@ static void test_float_literals_round_trip(void **state)
     free(text);
 
     /* weights, and awkward values */
-    text = gen_subst_value("RSM_WEIGHTS", 4, GEN_TARGET_GL_GLSL, &o, &v, &b);
+    text = gen_subst_value("RSM_WEIGHTS", NULL, GEN_TARGET_GL_GLSL, &o, &v, &b);
     p = strstr(text, "float[](") + 8;
     for (int i = 0; i < b.rsm.n; i++) {
         char *end;
@@ -228,13 +228,13 @@ static void test_float_literals_round_trip(void **state)
     }
     free(text);
     v.ssao_radius = 1e-7f;
-    text = gen_subst_value("SSAO_RADIUS", 2, GEN_TARGET_GL_GLSL, &o, &v, &b);
+    text = gen_subst_value("SSAO_RADIUS", NULL, GEN_TARGET_GL_GLSL, &o, &v, &b);
     float r = strtof(strchr(text, '=') + 1, NULL);
     assert_memory_equal(&r, &v.ssao_radius, sizeof r);
     free(text);
     /* dynamic mode reads the value from the Params buffer instead */
     o.dynamic = 1;
-    text = gen_subst_value("SSAO_RADIUS", 2, GEN_TARGET_GL_GLSL, &o, &v, &b);
+    text = gen_subst_value("SSAO_RADIUS", NULL, GEN_TARGET_GL_GLSL, &o, &v, &b);
     assert_string_equal(text, "#define SSAO_RADIUS (params.ssao_radius)");
     free(text);
     rs_bake_free(&b);
@@ -248,13 +248,13 @@ static void test_vertex_id_per_target(void **state)
     rs_bake b;
     memset(&b, 0, sizeof b);
     gen_options o = {0};
-    char *vk = gen_subst_value("VERTEX_ID", 2, GEN_TARGET_VK_SPV, &o, &v, &b);
-    char *gl = gen_subst_value("VERTEX_ID", 2, GEN_TARGET_GL_SPV, &o, &v, &b);
+    char *vk = gen_subst_value("VERTEX_ID", NULL, GEN_TARGET_VK_SPV, &o, &v, &b);
+    char *gl = gen_subst_value("VERTEX_ID", NULL, GEN_TARGET_GL_SPV, &o, &v, &b);
     assert_string_equal(vk, "gl_VertexIndex");
     assert_string_equal(gl, "gl_VertexID");
     free(vk);
     free(gl);
-    assert_null(gen_subst_value("NOT_A_NAME", 2, GEN_TARGET_GL_GLSL, &o, &v, &b));
+    assert_null(gen_subst_value("NOT_A_NAME", NULL, GEN_TARGET_GL_GLSL, &o, &v, &b));
 }
 
 int main(void)
