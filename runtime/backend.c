@@ -5,7 +5,8 @@
 
 const rt_backend *rt_backend_find(const char *name)
 {
-    static const rt_backend *const all[] = {&rt_gl_backend, &rt_glspirv_backend, &rt_vk_backend};
+    static const rt_backend *const all[] = {&rt_gl_backend, &rt_glspirv_backend, &rt_vk_backend,
+                                            &rt_null_backend};
     if (!name)
         return NULL;
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++)

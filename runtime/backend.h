@@ -39,7 +39,7 @@ typedef struct rt_device_info {
 } rt_device_info;
 
 typedef struct rt_backend {
-    const char *name; /* "gl", "gl-spirv", "vk" */
+    const char *name; /* "gl", "gl-spirv", "vk", "null" */
     /* Opens the API headless, uploads geometry/materials/textures, creates
      * every attachment (the manifest's formats and clear values), every
      * pipeline/program and the uniform buffers. Nothing is allocated per frame
@@ -61,6 +61,7 @@ typedef struct rt_backend {
 extern const rt_backend rt_gl_backend;      /* runtime/gl.c: GLSL 4.50 sources */
 extern const rt_backend rt_glspirv_backend; /* runtime/gl.c: GL SPIR-V via glSpecializeShader */
 extern const rt_backend rt_vk_backend;      /* runtime/vk.c: lavapipe, libvulkan dlopen'ed */
+extern const rt_backend rt_null_backend;    /* runtime/null.c: no driver; attachments hold clear values */
 
 /* Backend by name, or NULL. */
 const rt_backend *rt_backend_find(const char *name);

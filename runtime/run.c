@@ -38,7 +38,7 @@ typedef struct run_args {
 
 static void run_usage(void)
 {
-    fputs("usage: rsmc run --shaders DIR --backend gl|vk|gl-spirv SCENE.ini|MODEL [-W w] [-H h]\n"
+    fputs("usage: rsmc run --shaders DIR --backend gl|vk|gl-spirv|null SCENE.ini|MODEL [-W w] [-H h]\n"
           "                [--frames N] [--validate] [--inputs-from RUN] [--glsl 450|410] -o DIR\n",
           stderr);
 }
@@ -123,7 +123,7 @@ static int parse_args(int argc, char **argv, run_args *a)
         return RS_ERR;
     }
     if (!a->backend) {
-        rs_error("run: missing --backend gl|vk|gl-spirv");
+        rs_error("run: missing --backend gl|vk|gl-spirv|null");
         return RS_ERR;
     }
     if (!a->scene) {
@@ -464,7 +464,7 @@ int run_main(int argc, char **argv)
     /* validate */
     const rt_backend *be = rt_backend_find(a.backend);
     if (!be) {
-        rs_error("run: --backend %s: unknown backend, want gl, vk or gl-spirv", a.backend);
+        rs_error("run: --backend %s: unknown backend, want gl, vk, gl-spirv or null", a.backend);
         return RS_EXIT_BAD_INPUT;
     }
     memset(&m, 0, sizeof m);
