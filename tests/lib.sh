@@ -27,3 +27,13 @@ check_err() {
     if [ "$rc" -eq 2 ] && [ "$lines" -eq 1 ] && grep -qE -- "$re" "$T/err"; then ok "$n"
     else notok "$n (exit $rc, $lines lines: $(head -c 300 "$T/err"))"; fi
 }
+# manifest_passes SHADERS : the pass names of SHADERS/manifest.json, one per line
+manifest_passes() {
+    python3 -c "import json,sys; print('\n'.join(p['name'] for p in json.load(open(sys.argv[1]+'/manifest.json'))['passes']))" "$1"
+}
+# same_exrs RUN_A RUN_B SHADERS : every pass's EXR of SHADERS is byte-identical in both runs
+same_exrs() {
+    local p rc=0
+    for p in $(manifest_passes "$3"); do cmp -s "$1/$p.exr" "$2/$p.exr" || { rc=1; echo "# $p.exr differs"; }; done
+    return $rc
+}

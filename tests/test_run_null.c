@@ -192,19 +192,18 @@ static void t_run_json(void **state)
     cJSON_Delete(j);
 }
 
-/* The sizes rt_size_extent gives, spelled out for the five passes of the
- * seed variant (ssao at full size, so only screen and rsm kinds). */
+/* The sizes rt_size_extent gives, spelled out for the passes of the seed
+ * variant (ssao at full size: the light's pass is RSM-sized, every other
+ * pass screen-sized). */
 static void t_pass_sizes(void **state)
 {
     (void)state;
-    assert_int_equal(g_m.n_passes, 5);
-    const char *names[5] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
-    for (int i = 0; i < 5; i++) {
-        int pw, ph;
-        assert_string_equal(g_m.passes[i].name, names[i]);
+    assert_true(g_m.n_passes >= 1);
+    for (int i = 0; i < g_m.n_passes; i++) {
+        int pw, ph, rsm = g_m.passes[i].draw == RT_DRAW_SCENE_LIGHT;
         rt_size_extent(g_m.passes[i].size, W, H, RSM, &pw, &ph);
-        assert_int_equal(pw, i == 0 ? RSM : W);
-        assert_int_equal(ph, i == 0 ? RSM : H);
+        assert_int_equal(pw, rsm ? RSM : W);
+        assert_int_equal(ph, rsm ? RSM : H);
     }
 }
 

@@ -40,7 +40,8 @@ m = json.load(open(sys.argv[1])); r = json.load(open(sys.argv[2]))
 assert (r["backend"], r["api"], r["renderer"]) == ("null", "null", "null"), r
 assert (r["width"], r["height"], r["rsm_size"]) == (37, 23, 32), r
 assert (r["frames"], r["warmup_frames"]) == (2, 1), r
-sizes = {"screen": (37, 23), "rsm": (32, 32), "screen_half": (19, 12), "screen_quarter": (10, 6)}
+sizes = {"screen": (37, 23), "rsm": (32, 32), "screen_half": (19, 12), "screen_quarter": (10, 6),
+         "rsm_half": (16, 16), "rsm_quarter": (8, 8)}
 assert [p["name"] for p in r["passes"]] == [p["name"] for p in m["passes"]], r["passes"]
 for mp, rp in zip(m["passes"], r["passes"]):
     w, h = sizes[mp["size"]]

@@ -20,7 +20,7 @@ if "$RSMC" gen --glsl 410 --set rsm.size=64 -o "$T/sh410" >/dev/null 2>"$T/gen41
     check_exit "run gl --glsl 410" 0 "$RSMC" run --shaders "$T/sh410" --backend gl --glsl 410 "$SCENE" -W 48 -H 48 -o "$T/g410"
     check_exit "run gl --glsl 450" 0 "$RSMC" run --shaders "$T/sh410" --backend gl "$SCENE" -W 48 -H 48 -o "$T/g450"
     same=1
-    for p in rsm gbuffer ssao blur lighting; do cmp -s "$T/g410/$p.exr" "$T/g450/$p.exr" || same=0; done
+    same_exrs "$T/g410" "$T/g450" "$T/sh410" || same=0
     if [ $same -eq 1 ] && grep -q '"glsl_version":	410' "$T/g410/run.json"; then ok "run gl: GLSL 4.10 and 4.50 give identical EXRs"
     else notok "run gl: GLSL 4.10 and 4.50 give identical EXRs"; fi
 else

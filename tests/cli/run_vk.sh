@@ -26,7 +26,7 @@ run_clean "vk --validate: second run" "$T/vk2" --shaders "$SH" --backend vk --va
 run_clean "gl: Cornell box" "$T/gl1" --shaders "$SH" --backend gl "$SCENE" -W 160 -H 160
 
 same=1
-for p in rsm gbuffer ssao blur lighting; do cmp -s "$T/vk1/$p.exr" "$T/vk2/$p.exr" || same=0; done
+same_exrs "$T/vk1" "$T/vk2" "$SH" || same=0
 if [ $same -eq 1 ]; then ok "vk: two runs give identical EXRs"; else notok "vk: two runs give identical EXRs"; fi
 
 # every attachment with GL's name, format and size (run.json)

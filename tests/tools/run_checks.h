@@ -25,6 +25,7 @@
 
 #include "cli.h"
 #include "image.h"
+#include "manifest.h"
 #include "util.h"
 
 /* ---- running the tool in-process ------------------------------------------ */
@@ -376,24 +377,26 @@ static int rc_same_file(const char *a, const char *b)
 
 /* Every EXR and PNG of RUN_A identical to RUN_B's; run.json identical
  * once the time fields are removed. Returns the number of differing files. */
-static int rc_runs_identical(const char *run_a, const char *run_b, const char *const *passes, int n_passes)
+/* Files that differ between two runs of the passes of M: every EXR, every
+ * PNG preview, the overview, and run.json but for its times. */
+static int rc_runs_identical(const char *run_a, const char *run_b, const rt_manifest *m)
 {
     char pa[2048], pb[2048];
     int diffs = 0;
-    for (int i = 0; i < n_passes; i++) {
-        snprintf(pa, sizeof pa, "%s/%s.exr", run_a, passes[i]);
-        snprintf(pb, sizeof pb, "%s/%s.exr", run_b, passes[i]);
+    for (int i = 0; i < m->n_passes; i++) {
+        const rt_pass_desc *p = &m->passes[i];
+        snprintf(pa, sizeof pa, "%s/%s.exr", run_a, p->name);
+        snprintf(pb, sizeof pb, "%s/%s.exr", run_b, p->name);
         diffs += !rc_same_file(pa, pb);
+        for (int k = 0; k < p->n_outputs; k++) {
+            snprintf(pa, sizeof pa, "%s/png/%s.%s.png", run_a, p->name, p->outputs[k].name);
+            snprintf(pb, sizeof pb, "%s/png/%s.%s.png", run_b, p->name, p->outputs[k].name);
+            diffs += !rc_same_file(pa, pb);
+        }
     }
     snprintf(pa, sizeof pa, "%s/overview.png", run_a);
     snprintf(pb, sizeof pb, "%s/overview.png", run_b);
     diffs += !rc_same_file(pa, pb);
-    const char *pngs[] = {"gbuffer.normal", "lighting.color", "rsm.flux", "blur.ao"};
-    for (size_t i = 0; i < sizeof pngs / sizeof pngs[0]; i++) {
-        snprintf(pa, sizeof pa, "%s/png/%s.png", run_a, pngs[i]);
-        snprintf(pb, sizeof pb, "%s/png/%s.png", run_b, pngs[i]);
-        diffs += !rc_same_file(pa, pb);
-    }
     /* run.json: equal but for times */
     char *ja, *jb;
     snprintf(pa, sizeof pa, "%s/run.json", run_a);

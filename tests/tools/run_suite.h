@@ -28,7 +28,7 @@ static char g_tmp[1024];
 static char g_scene[2048];
 static char g_bleed[2][2048]; /* the box lit through the red (0) or green (1) wall's side */
 static char g_sh[3][2048];    /* default, rsm off, pcss off */
-static const char *const PASSES[] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
+static rt_manifest g_m; /* of g_sh[0]: the pass list the checks iterate */
 
 static const char *scenes_dir(void)
 {
@@ -113,6 +113,8 @@ static int rc_suite_setup(void **state)
                     sets[i], "-o", g_sh[i], (const char *)NULL))
             return -1;
     }
+    if (rt_manifest_load(g_sh[0], &g_m) != RS_OK)
+        return -1;
     (void)state;
     return 0;
 }
@@ -120,6 +122,7 @@ static int rc_suite_setup(void **state)
 static int rc_suite_teardown(void **state)
 {
     (void)state;
+    rt_manifest_free(&g_m);
     if (!getenv("RSMC_KEEP"))
         rs_remove_tree(g_tmp);
     else
@@ -224,7 +227,7 @@ static void t_deterministic(void **state)
     snprintf(a, sizeof a, "%s-base", be);
     snprintf(b, sizeof b, "%s-base-again", be);
     const char *ra = render(be, 0, a), *rb = render(be, 0, b);
-    int diffs = rc_runs_identical(ra, rb, PASSES, 5);
+    int diffs = rc_runs_identical(ra, rb, &g_m);
     print_message("# %s: two runs: %d differing files (EXRs, PNGs, run.json less times)\n", be, diffs);
     assert_int_equal(diffs, 0);
 }
@@ -262,9 +265,9 @@ static void t_inputs_from(void **state)
     assert_int_equal(rc, 0);
     int diffs = 0;
     char pa[2048], pb[2048];
-    for (int i = 0; i < 5; i++) {
-        snprintf(pa, sizeof pa, "%s/%s.exr", base, PASSES[i]);
-        snprintf(pb, sizeof pb, "%s/%s.exr", out, PASSES[i]);
+    for (int i = 0; i < g_m.n_passes; i++) {
+        snprintf(pa, sizeof pa, "%s/%s.exr", base, g_m.passes[i].name);
+        snprintf(pb, sizeof pb, "%s/%s.exr", out, g_m.passes[i].name);
         diffs += !rc_same_file(pa, pb);
     }
     print_message("# %s: --inputs-from: %d EXRs differ from the source run\n", be, diffs);
