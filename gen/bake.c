@@ -420,7 +420,7 @@ int rs_pointset_load_csv(const char *path, rs_pointset *out)
         if (comma)
             *comma = 0;
         double x, y;
-        int bad_x = rs_parse_double(s, &x) != 0;
+        int bad_x = rs_parse_double(s, &x) != RS_OK;
         if (first && bad_x)
             continue; /* a header row ("x,y") before the first point */
         if (!comma || strchr(comma + 1, ',')) {
@@ -428,7 +428,7 @@ int rs_pointset_load_csv(const char *path, rs_pointset *out)
             rc = RS_ERR;
             break;
         }
-        int bad_y = rs_parse_double(comma + 1, &y) != 0;
+        int bad_y = rs_parse_double(comma + 1, &y) != RS_OK;
         if (bad_x || bad_y) {
             rs_error("%s:%d: '%s': %s is not a finite number, want x,y", path, lineno, shown,
                      bad_x ? "x" : "y");

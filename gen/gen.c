@@ -152,14 +152,14 @@ static int parse_args(int argc, char **argv, gen_args *a)
             a->out = next;
         } else if (!strcmp(s, "--poisson")) {
             NEED_VALUE();
-            if (rs_parse_long(next, &a->poisson) != 0 || a->poisson < 1 || a->poisson > 1024) {
+            if (rs_parse_long(next, &a->poisson) != RS_OK || a->poisson < 1 || a->poisson > 1024) {
                 rs_error("--poisson %s: want 1..1024", next);
                 return RS_ERR;
             }
             a->have_poisson = 1;
         } else if (!strcmp(s, "--seed")) {
             NEED_VALUE();
-            if (rs_parse_long(next, &a->seed) != 0 || a->seed < 0 || a->seed > 4294967295L) {
+            if (rs_parse_long(next, &a->seed) != RS_OK || a->seed < 0 || a->seed > 4294967295L) {
                 rs_error("--seed %s: want 0..4294967295", next);
                 return RS_ERR;
             }

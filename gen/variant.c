@@ -305,7 +305,7 @@ static int set_param(rs_variant *v, const param *p, const char *value, const cha
     case T_INT:
     case T_SEED: {
         long x;
-        if (rs_parse_long(value, &x) != 0) {
+        if (rs_parse_long(value, &x) != RS_OK) {
             trim_copy(tok, sizeof tok, value);
             char *end;
             strtol(tok, &end, 10);
@@ -325,7 +325,7 @@ static int set_param(rs_variant *v, const param *p, const char *value, const cha
     }
     case T_FLOAT: {
         double d;
-        if (rs_parse_double(value, &d) != 0) {
+        if (rs_parse_double(value, &d) != RS_OK) {
             trim_copy(tok, sizeof tok, value);
             char *end;
             double t = strtod(tok, &end);
@@ -781,7 +781,7 @@ int rs_variant_from_json(rs_variant *v, const cJSON *obj, const char *origin)
             float f = 0;
             if (cJSON_IsRaw(it)) {
                 double d;
-                if (rs_parse_double(it->valuestring, &d) != 0) {
+                if (rs_parse_double(it->valuestring, &d) != RS_OK) {
                     rc = fail(err, sizeof err, origin, p, shown, "not a number");
                     break;
                 }

@@ -52,7 +52,7 @@ static int parse_int_arg(const char *flag, const char *v, long lo, long hi, int 
         rs_error("run: %s needs a value", flag);
         return RS_ERR;
     }
-    if (rs_parse_long(v, &n) != 0 || n < lo || n > hi) {
+    if (rs_parse_long(v, &n) != RS_OK || n < lo || n > hi) {
         rs_error("run: %s %s: want an integer %ld..%ld", flag, v, lo, hi);
         return RS_ERR;
     }

@@ -161,7 +161,7 @@ static int tol_ini_handler(void *user, const char *section, const char *name, co
         return 0;
     }
     double v;
-    if (rs_parse_double(value, &v) || v < 0 || (is_fraction && v > 1)) {
+    if (rs_parse_double(value, &v) != RS_OK || v < 0 || (is_fraction && v > 1)) {
         snprintf(c->why, sizeof(c->why), "[%s] %s=%s: bad value, want a number %s", section, name, value,
                  is_fraction ? "in 0..1" : ">= 0");
         return 0;

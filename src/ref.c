@@ -444,7 +444,7 @@ static int parse_args(int argc, char **argv, ref_args *a)
                 a->out = v;
             else if (!strcmp(s, "--tolerances"))
                 a->tol = v;
-            else if (rs_parse_long(v, &n) || n < (strcmp(s, "--seed") ? 1 : 0) || n > 100000000L) {
+            else if (rs_parse_long(v, &n) != RS_OK || n < (strcmp(s, "--seed") ? 1 : 0) || n > 100000000L) {
                 rs_error("ref: %s %s: want an integer in %s..100000000", s, v,
                          strcmp(s, "--seed") ? "1" : "0");
                 return RS_ERR;

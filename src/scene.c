@@ -146,7 +146,7 @@ static int parse_vec3(const char *v, float out[3])
     char *save = NULL;
     for (char *tok = strtok_r(buf, " \t,\r\n", &save); tok; tok = strtok_r(NULL, " \t,\r\n", &save)) {
         double d;
-        if (count == 3 || rs_parse_double(tok, &d) != 0 || fabs(d) > FLT_MAX)
+        if (count == 3 || rs_parse_double(tok, &d) != RS_OK || fabs(d) > FLT_MAX)
             return -1;
         out[count++] = (float)d;
     }
@@ -156,7 +156,7 @@ static int parse_vec3(const char *v, float out[3])
 static int parse_float(const char *v, float *out)
 {
     double d;
-    if (rs_parse_double(v, &d) != 0 || fabs(d) > FLT_MAX)
+    if (rs_parse_double(v, &d) != RS_OK || fabs(d) > FLT_MAX)
         return -1;
     *out = (float)d;
     return 0;
@@ -265,7 +265,7 @@ static int ini_handler_fn(void *user, const char *section, const char *name, con
         break;
     case K_RENDER_WIDTH:
     case K_RENDER_HEIGHT:
-        if (rs_parse_long(value, &st->ival[k]) != 0 || st->ival[k] < 1 || st->ival[k] > 16384)
+        if (rs_parse_long(value, &st->ival[k]) != RS_OK || st->ival[k] < 1 || st->ival[k] > 16384)
             INI_FAIL(st, key, value, "want an integer in 1..16384");
         break;
     default:

@@ -8,6 +8,7 @@
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,36 +18,54 @@
 #include <unistd.h>
 #include <xxhash.h>
 
-static int g_errors;
+const char *rs_result_name(rs_result r)
+{
+#define RS_RESULT_NAME_(id, name) [id] = name,
+    static const char *const names[] = {RS_RESULT_LIST(RS_RESULT_NAME_)};
+#undef RS_RESULT_NAME_
+    return (unsigned)r < RS_COUNT(names) ? names[r] : "?";
+}
+
+/* gen --sweep's workers fail at the same time: the fetch-and-add picks the
+ * one caller that prints, so a race can neither print two lines nor lose a
+ * count. */
+static atomic_int g_errors;
+
+/* One line, written under stderr's lock: the three writes of a line from
+ * one thread are not interleaved with another thread's. */
+static void print_line(const char *prefix, const char *fmt, va_list ap)
+{
+    flockfile(stderr);
+    fputs(prefix, stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    funlockfile(stderr);
+}
 
 void rs_error(const char *fmt, ...)
 {
-    if (g_errors++ > 0)
+    if (atomic_fetch_add(&g_errors, 1) > 0)
         return;
     va_list ap;
     va_start(ap, fmt);
-    fputs("rsmc: ", stderr);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    print_line("rsmc: ", fmt, ap);
     va_end(ap);
 }
 
 void rs_error_reset(void)
 {
-    g_errors = 0;
+    atomic_store(&g_errors, 0);
 }
 int rs_error_count(void)
 {
-    return g_errors;
+    return atomic_load(&g_errors);
 }
 
 void rs_warn(const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
-    fputs("rsmc: warning: ", stderr);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    print_line("rsmc: warning: ", fmt, ap);
     va_end(ap);
 }
 
@@ -56,9 +75,7 @@ void rs_log(const char *fmt, ...)
         return;
     va_list ap;
     va_start(ap, fmt);
-    fputs("rsmc: ", stderr);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    print_line("rsmc: ", fmt, ap);
     va_end(ap);
 }
 
@@ -151,7 +168,7 @@ char *rs_read_file(const char *path, size_t *len)
     return s;
 }
 
-int rs_write_file_atomic(const char *path, const void *data, size_t len)
+rs_result rs_write_file_atomic(const char *path, const void *data, size_t len)
 {
     char *tmp = rs_sprintf("%s.tmp-%ld", path, (long)getpid());
     FILE *f = fopen(tmp, "wb");
@@ -173,14 +190,16 @@ int rs_write_file_atomic(const char *path, const void *data, size_t len)
     return RS_OK;
 }
 
-/* set by the interrupt handler while it removes the staged folder */
-static volatile sig_atomic_t g_stage_dying;
+/* set by the interrupt handler while it removes the staged folder; read by
+ * gen's worker threads, so an atomic (lock-free, hence signal-safe) rather
+ * than a sig_atomic_t, which is only safe within one thread */
+static atomic_int g_stage_dying;
 
-int rs_mkdir_p(const char *path)
+rs_result rs_mkdir_p(const char *path)
 {
     /* interrupted: other threads (gen's compile pool) must not re-create
      * folders inside the staged folder that the handler is removing */
-    if (g_stage_dying)
+    if (atomic_load(&g_stage_dying))
         return RS_ERR;
     char *p = rs_strdup(path);
     for (char *s = p + 1; *s; s++) {
@@ -215,13 +234,13 @@ static int rm_cb(const char *p, const struct stat *sb, int flag, struct FTW *ftw
     return remove(p);
 }
 
-int rs_remove_tree(const char *path)
+rs_result rs_remove_tree(const char *path)
 {
     struct stat st;
     if (lstat(path, &st) != 0)
-        return 0;
+        return RS_OK;
     nftw(path, rm_cb, 16, FTW_DEPTH | FTW_PHYS);
-    return lstat(path, &st) == 0 ? -1 : 0;
+    return lstat(path, &st) == 0 ? RS_ERR : RS_OK;
 }
 
 int rs_file_exists(const char *path)
@@ -275,7 +294,9 @@ void rs_extension(const char *path, char *buf, size_t cap)
 
 /* ---- staged output folders ---------------------------------------------- */
 
-static volatile sig_atomic_t g_stage_active;
+/* atomic for the same reason as g_stage_dying: the handler may run on any
+ * thread; the store of 1 also publishes g_stage_tmp to it */
+static atomic_int g_stage_active;
 static char g_stage_tmp[4096];
 
 /* rm -rf for the signal handler: only async-signal-safe system calls (no
@@ -342,10 +363,10 @@ static void sig_rm_tree(const char *path)
 
 static void stage_signal(int sig)
 {
-    if (g_stage_active) {
+    if (atomic_load(&g_stage_active)) {
         /* other threads may still be writing into the folder (gen compiles
          * variants in a pool): remove until it stays gone for 1 ms */
-        g_stage_dying = 1;
+        atomic_store(&g_stage_dying, 1);
         const struct timespec ms = {0, 1000000};
         for (int i = 0, gone = 0; i < 200 && gone < 2; i++) {
             sig_rm_tree(g_stage_tmp);
@@ -384,7 +405,7 @@ static void stage_catch(int sig, struct sigaction *old)
 
 static void stage_release(rs_stage *st)
 {
-    g_stage_active = 0;
+    atomic_store(&g_stage_active, 0);
     sigaction(SIGINT, &g_old_int, NULL);
     sigaction(SIGTERM, &g_old_term, NULL);
     free(st->final_dir);
@@ -392,7 +413,7 @@ static void stage_release(rs_stage *st)
     st->final_dir = st->tmp_dir = NULL;
 }
 
-int rs_stage_begin(rs_stage *st, const char *final_dir)
+rs_result rs_stage_begin(rs_stage *st, const char *final_dir)
 {
     st->final_dir = rs_strdup(final_dir);
     size_t n = strlen(st->final_dir);
@@ -412,7 +433,7 @@ int rs_stage_begin(rs_stage *st, const char *final_dir)
     /* the handler is in place before the folder exists: no window where an
      * interrupt leaves it behind */
     snprintf(g_stage_tmp, sizeof g_stage_tmp, "%s", st->tmp_dir);
-    g_stage_active = 1;
+    atomic_store(&g_stage_active, 1);
     stage_catch(SIGINT, &g_old_int);
     stage_catch(SIGTERM, &g_old_term);
     if (rs_mkdir_p(st->tmp_dir) != RS_OK) {
@@ -422,10 +443,10 @@ int rs_stage_begin(rs_stage *st, const char *final_dir)
     return RS_OK;
 }
 
-int rs_stage_commit(rs_stage *st)
+rs_result rs_stage_commit(rs_stage *st)
 {
     char *old = NULL;
-    int rc = RS_OK;
+    rs_result rc = RS_OK;
     sigset_t mask;
     stage_block_signals(1, &mask);
     if (rs_file_exists(st->final_dir)) {
@@ -583,46 +604,46 @@ float rs_float_from_text_double(double d)
     return f0;
 }
 
-int rs_parse_double(const char *s, double *out)
+rs_result rs_parse_double(const char *s, double *out)
 {
     if (!s)
-        return -1;
+        return RS_ERR;
     while (*s == ' ' || *s == '\t')
         s++;
     if (!*s)
-        return -1;
+        return RS_ERR;
     char *end;
     errno = 0;
     double v = strtod(s, &end);
     if (end == s || errno == ERANGE || !isfinite(v))
-        return -1;
+        return RS_ERR;
     while (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n')
         end++;
     if (*end)
-        return -1;
+        return RS_ERR;
     *out = v;
-    return 0;
+    return RS_OK;
 }
 
-int rs_parse_long(const char *s, long *out)
+rs_result rs_parse_long(const char *s, long *out)
 {
     if (!s)
-        return -1;
+        return RS_ERR;
     while (*s == ' ' || *s == '\t')
         s++;
     if (!*s)
-        return -1;
+        return RS_ERR;
     char *end;
     errno = 0;
     long v = strtol(s, &end, 10);
     if (end == s || errno == ERANGE)
-        return -1;
+        return RS_ERR;
     while (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n')
         end++;
     if (*end)
-        return -1;
+        return RS_ERR;
     *out = v;
-    return 0;
+    return RS_OK;
 }
 
 void rs_buf_append(rs_buf *b, const char *s, size_t n)

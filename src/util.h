@@ -3,7 +3,7 @@
  *
  * Error convention (whole project): a function that fails on bad input prints
  * exactly ONE line through rs_error() naming file[:line], key and value, and
- * returns a nonzero value (RS_ERR). Callers do not print again; they return
+ * returns RS_ERR (an rs_result). Callers do not print again; they return
  * RS_ERR upward and main() exits with status 2 (RS_EXIT_BAD_INPUT). */
 #ifndef RSMC_UTIL_H
 #define RSMC_UTIL_H
@@ -11,19 +11,34 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define RS_OK 0
-#define RS_ERR 1
+/* The results of a fallible function: one list gives the enum and the names
+ * (sokol's _SG_LOG_ITEMS). RS_OK must stay first (value 0): callers test
+ * `!= RS_OK` and zeroed structs start out RS_OK. */
+#define RS_RESULT_LIST(X)                                                                                    \
+    X(RS_OK, "ok")                                                                                           \
+    X(RS_ERR, "error")
+
+#define RS_RESULT_ENUM_(id, name) id,
+typedef enum rs_result { RS_RESULT_LIST(RS_RESULT_ENUM_) RS_RESULT_COUNT } rs_result;
+#undef RS_RESULT_ENUM_
+/* "ok", "error"; "?" for a value outside the list. */
+const char *rs_result_name(rs_result r);
+
+/* Process exit status (not an rs_result): main() maps RS_ERR to this. */
 #define RS_EXIT_BAD_INPUT 2
 #define RS_PRINTF(a, b) __attribute__((format(printf, a, b)))
 #define RS_COUNT(a) (sizeof(a) / sizeof((a)[0]))
 #define RS_VERSION "0.2.0"
 
 /* Prints "rsmc: <msg>\n" to stderr. Only the first call per process prints
- * unless rs_error_reset() is called (one line per failure). */
+ * unless rs_error_reset() is called (one line per failure). Thread-safe: when
+ * worker threads (gen --sweep) fail at once, exactly one line is printed and
+ * the count includes every call. */
 void rs_error(const char *fmt, ...) RS_PRINTF(1, 2);
 void rs_error_reset(void);
 int rs_error_count(void);
-/* Prints "rsmc: warning: <msg>\n" to stderr (not limited). */
+/* Prints "rsmc: warning: <msg>\n" to stderr (not limited; each line whole,
+ * even from several threads). */
 void rs_warn(const char *fmt, ...) RS_PRINTF(1, 2);
 /* Prints "rsmc: <msg>\n" to stderr when RSMC_VERBOSE is set. */
 void rs_log(const char *fmt, ...) RS_PRINTF(1, 2);
@@ -41,12 +56,13 @@ char *rs_sprintf(const char *fmt, ...) RS_PRINTF(1, 2);
 char *rs_read_file(const char *path, size_t *len);
 /* Same, but prints nothing on failure. */
 char *rs_read_file_quiet(const char *path, size_t *len);
-/* Writes PATH.tmp-PID then renames onto PATH. Prints an error on failure. */
-int rs_write_file_atomic(const char *path, const void *data, size_t len);
-/* mkdir -p; prints an error naming the folder on failure. */
-int rs_mkdir_p(const char *path);
-/* rm -rf (silent; returns 0 if the path is gone afterwards). */
-int rs_remove_tree(const char *path);
+/* Writes PATH.tmp-PID then renames onto PATH. Prints an error and returns
+ * RS_ERR on failure. */
+rs_result rs_write_file_atomic(const char *path, const void *data, size_t len);
+/* mkdir -p; prints an error naming the folder and returns RS_ERR on failure. */
+rs_result rs_mkdir_p(const char *path);
+/* rm -rf (silent; RS_OK if the path is gone afterwards, else RS_ERR). */
+rs_result rs_remove_tree(const char *path);
 int rs_file_exists(const char *path);
 int rs_is_dir(const char *path);
 /* Joins with '/', malloc'd. */
@@ -65,9 +81,9 @@ typedef struct rs_stage {
     char *final_dir; /* the folder the user named */
     char *tmp_dir;   /* where to write now */
 } rs_stage;
-int rs_stage_begin(rs_stage *st, const char *final_dir);
-int rs_stage_commit(rs_stage *st); /* renames tmp onto final, frees */
-void rs_stage_abort(rs_stage *st); /* removes tmp, frees */
+rs_result rs_stage_begin(rs_stage *st, const char *final_dir); /* RS_ERR: printed */
+rs_result rs_stage_commit(rs_stage *st); /* renames tmp onto final, frees; RS_ERR: printed */
+void rs_stage_abort(rs_stage *st);       /* removes tmp, frees */
 
 /* 64-bit content hash (XXH3-64) and its 16-digit lowercase hex form. */
 uint64_t rs_hash64(const void *data, size_t len, uint64_t seed);
@@ -96,10 +112,10 @@ char *rs_fmt_float(char buf[32], float f);
 float rs_float_from_text_double(double d);
 
 /* Strict number parsing of a whole token (leading/trailing blanks allowed).
- * Return 0 on success, nonzero if not a finite number / not an integer /
- * out of the type's range. */
-int rs_parse_double(const char *s, double *out);
-int rs_parse_long(const char *s, long *out);
+ * RS_OK and *OUT set on success; RS_ERR (nothing printed, *OUT untouched) if
+ * not a finite number / not an integer / out of the type's range. */
+rs_result rs_parse_double(const char *s, double *out);
+rs_result rs_parse_long(const char *s, long *out);
 
 /* Dynamic string buffer. */
 typedef struct rs_buf {
