@@ -27,7 +27,7 @@ TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 FUZZ_SRC := $(sort $(wildcard tests/fuzz/fuzz_*.c))
 
-.PHONY: all deps demo test asan bench fuzz fuzz-run test-asan-run format-check clean tests
+.PHONY: all deps demo test asan tsan tsan-run bench fuzz fuzz-run test-asan-run format-check clean tests
 all: deps $(BUILD)/rsmc
 
 deps:
@@ -74,6 +74,18 @@ test-asan-run: tests
 	 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	 bash tests/run_tests.sh
 
+# ThreadSanitizer (gcc): gen --sweep's worker pool (tests/cli/sweep_threads.sh).
+# A race makes rsmc exit 66, which fails that script's checks and the target;
+# tests/tsan.supp lists the reports inside libraries we do not build.
+tsan:
+	@bash scripts/deps.sh
+	$(MAKE) BUILD=build-tsan CC=gcc OPT=-O1 SAN="-fsanitize=thread" tsan-run
+
+tsan-run: $(BUILD)/rsmc
+	@BUILD=$(BUILD) \
+	 TSAN_OPTIONS=halt_on_error=1:exitcode=66:second_deadlock_stack=1:suppressions=$(CURDIR)/tests/tsan.supp \
+	 bash tests/run_tests.sh sweep_threads
+
 demo: all
 	@bash scripts/demo.sh $(BUILD)
 
@@ -99,6 +111,6 @@ format-check:
 	clang-format --dry-run --Werror $(wildcard src/*.[ch] gen/*.[ch] runtime/*.[ch] tests/*.c)
 
 clean:
-	rm -rf $(BUILD) build-asan build-fuzz
+	rm -rf $(BUILD) build-asan build-tsan build-fuzz
 
 -include $(LIB_OBJ:.o=.d) $(BUILD)/obj/src/main.d
