@@ -1,5 +1,6 @@
 # tests/lib.sh — helpers for CLI tests. Source it; each check prints
-# "ok - NAME" or "not ok - NAME" (counted by tests/run_tests.sh).
+# "ok - NAME", "not ok - NAME" or "ok - NAME # SKIP REASON" (counted by
+# tests/run_tests.sh).
 # Environment: RSMC (the binary), ROOT (repo root), BUILD.
 set -u
 : "${ROOT:=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}"
@@ -11,6 +12,10 @@ T=$(mktemp -d "${TMPDIR:-/tmp}/rsmc-test.XXXXXX")
 trap 'rm -rf "$T"' EXIT
 ok() { echo "ok - $*"; }
 notok() { echo "not ok - $*"; }
+# skip NAME REASON : a check that cannot run because what it needs is absent
+# from this machine (counted as skipped, not passed). Something present that
+# fails is notok, never a skip.
+skip() { echo "ok - $1 # SKIP $2"; }
 # check NAME CMD... : passes when CMD exits 0
 check() { local n=$1; shift; if "$@"; then ok "$n"; else notok "$n"; fi; }
 # check_exit NAME STATUS CMD... : passes when CMD exits with STATUS

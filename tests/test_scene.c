@@ -1,7 +1,8 @@
 /* test_scene.c — scene INI parsing, model loading (assimp), framing, the
  * light matrix, textures. Runs from the repo root (tests/run_tests.sh).
  * Shared models come from $RSMC_SCENES (default ../shared/scenes); tests
- * that need them are skipped when they are absent. */
+ * that need them are skipped when their folder is absent (and fail when the
+ * folder is there without the model). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -43,6 +44,19 @@ static char *shared(const char *rel)
         return NULL;
     }
     return p;
+}
+
+/* The folder of shared model REL ("stanford-bunny" for
+ * "stanford-bunny/bun_zipper.ply") is there: then a test needing the model
+ * must run, and a missing model is a failure, not a skip. */
+static int shared_folder_present(const char *rel)
+{
+    char *p = rs_path_join(scenes_dir(), rel);
+    char *d = rs_dirname(p);
+    int present = rs_is_dir(d);
+    free(d);
+    free(p);
+    return present;
 }
 
 static char *tmp_file(const char *name, const char *text)
@@ -837,6 +851,9 @@ static void test_bundled_scenes(void **state)
     for (size_t i = 0; i < RS_COUNT(scenes); i++) {
         char *m = shared(scenes[i].model);
         if (!m) {
+            if (shared_folder_present(scenes[i].model))
+                fail_msg("%s: %s missing from its folder under %s", scenes[i].ini, scenes[i].model,
+                         scenes_dir());
             print_message("# %s: %s not found, skipped\n", scenes[i].ini, scenes[i].model);
             continue;
         }

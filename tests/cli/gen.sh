@@ -102,14 +102,12 @@ check "sweep v002 has 64 points" grep -q 'RSM_POINTS\[64\]' "$T/sw1/v002/glsl/li
 "$RSMC" gen --no-cache --sweep rsm.samples=16,64 --sweep pcss.mode=pcss,hard -o "$T/sw2" 2>/dev/null
 check "sweep output is deterministic" diff -r "$T/sw1" "$T/sw2"
 
-# dynamic mode renders the same images as baked (bit for bit, GL backend),
-# when the runtime and the Cornell box are available
-SCENE="$RSMC_SCENES/cornell-box-original/CornellBox-Original.obj"
-if [ -f "$SCENE" ] && "$RSMC" run --shaders "$O" --backend gl "$SCENE" -W 64 -H 64 -o "$T/rb" >/dev/null 2>&1; then
-    "$RSMC" run --shaders "$T/dyn" --backend gl "$SCENE" -W 64 -H 64 -o "$T/rd" >/dev/null 2>&1
-    same=1
-    for p in rsm gbuffer ssao blur lighting; do cmp -s "$T/rb/$p.exr" "$T/rd/$p.exr" || { same=0; echo "# $p.exr differs"; }; done
-    [ "$same" -eq 1 ] && ok "dynamic renders the same images as baked" || notok "dynamic renders the same images as baked"
-else
-    ok "dynamic renders the same images as baked # SKIP no runtime or scene"
-fi
+# dynamic mode renders the same images as baked (bit for bit, GL backend) on
+# the bundled Cornell box: always there, so a failing GL run is a failure,
+# never a skip
+SCENE="$ROOT/scenes/cornell-box/cornell.ini"
+check_exit "gl run of the baked variant exits 0" 0 "$RSMC" run --shaders "$O" --backend gl "$SCENE" -W 64 -H 64 -o "$T/rb"
+check_exit "gl run of the dynamic variant exits 0" 0 "$RSMC" run --shaders "$T/dyn" --backend gl "$SCENE" -W 64 -H 64 -o "$T/rd"
+same=1
+for p in rsm gbuffer ssao blur lighting; do cmp -s "$T/rb/$p.exr" "$T/rd/$p.exr" || { same=0; echo "# $p.exr differs"; }; done
+[ "$same" -eq 1 ] && ok "dynamic renders the same images as baked" || notok "dynamic renders the same images as baked"

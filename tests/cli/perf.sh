@@ -57,6 +57,7 @@ for sc in 0.5 0.25; do
                ! spirv-dis "$T/sh1/spv/gl/lighting.frag.spv" | grep -q '"indexable"'; then
                 ok "gl SPIR-V: baked arrays are globals"
             else notok "gl SPIR-V: baked arrays are globals"; fi
+        else skip "gl SPIR-V: baked arrays are globals" "spirv-dis not installed"
         fi
     fi
 done

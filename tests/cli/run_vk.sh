@@ -55,7 +55,12 @@ for ini in "$ROOT"/scenes/*.ini; do
     model=$(sed -n 's/^[[:space:]]*path[[:space:]]*=[[:space:]]*\([^;]*\).*/\1/p' "$ini" | head -1 | sed 's/[[:space:]]*$//')
     model=${model//\$RSMC_SCENES/$RSMC_SCENES}
     case $model in /*) ;; *) model=$(dirname "$ini")/$model ;; esac
-    if [ ! -f "$model" ]; then ok "vk --validate: scene $name # SKIP model $model not present"; continue; fi
+    if [ ! -f "$model" ]; then
+        # only a scene folder that is not there skips; a folder without its model fails
+        if [ -d "$(dirname "$model")" ]; then notok "vk --validate: scene $name (model $model missing from its folder)"
+        else skip "vk --validate: scene $name" "scene folder $(dirname "$model") not present"; fi
+        continue
+    fi
     t0=$(date +%s)
     run_clean "vk --validate: scene $name at 128x128" "$T/scene-$name" --shaders "$SH" --backend vk --validate "$ini" -W 128 -H 128
     echo "# scene $name: $(( $(date +%s) - t0 )) s"
