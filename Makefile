@@ -74,17 +74,18 @@ test-asan-run: tests
 	 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	 bash tests/run_tests.sh
 
-# ThreadSanitizer (gcc): gen --sweep's worker pool (tests/cli/sweep_threads.sh).
-# A race makes rsmc exit 66, which fails that script's checks and the target;
-# tests/tsan.supp lists the reports inside libraries we do not build.
+# ThreadSanitizer (gcc): gen --sweep's worker pool (tests/cli/sweep_threads.sh)
+# and rs_error/rs_warn from many threads (tests/test_util.c). A race makes the
+# process exit 66, which fails its checks and the target; tests/tsan.supp
+# lists the reports inside libraries we do not build.
 tsan:
 	@bash scripts/deps.sh
 	$(MAKE) BUILD=build-tsan CC=gcc OPT=-O1 SAN="-fsanitize=thread" tsan-run
 
-tsan-run: $(BUILD)/rsmc
+tsan-run: $(BUILD)/rsmc $(BUILD)/tests/test_util
 	@BUILD=$(BUILD) \
 	 TSAN_OPTIONS=halt_on_error=1:exitcode=66:second_deadlock_stack=1:suppressions=$(CURDIR)/tests/tsan.supp \
-	 bash tests/run_tests.sh sweep_threads
+	 bash tests/run_tests.sh test_util cli_sweep_threads
 
 demo: all
 	@bash scripts/demo.sh $(BUILD)

@@ -4,13 +4,21 @@
 # "N skipped" and, last, the summary line "N passed, N failed" (CI reads it).
 # A TAP skip ("ok ... # SKIP reason", cmocka's skip() included) is counted as
 # skipped, not passed: a test that did not run proves nothing.
-# Usage: BUILD=build bash tests/run_tests.sh [FILTER]
+# Usage: BUILD=build bash tests/run_tests.sh [FILTER]...
+# (runs the tests whose name, e.g. test_scene or cli_gen, contains a FILTER)
 set -u
 cd "$(dirname "$0")/.."
 BUILD=${BUILD:-build}
 export BUILD RSMC="$PWD/$BUILD/rsmc" ROOT="$PWD"
 export CMOCKA_MESSAGE_OUTPUT=TAP
-FILTER=${1:-}
+FILTERS=("$@")
+# wanted NAME : no FILTER given, or NAME contains one of them
+wanted() {
+    [ ${#FILTERS[@]} -eq 0 ] && return 0
+    local f
+    for f in "${FILTERS[@]}"; do [[ "$1" == *"$f"* ]] && return 0; done
+    return 1
+}
 LOGDIR="$BUILD/test-logs"
 mkdir -p "$LOGDIR"
 passed=0 failed=0 skipped=0
@@ -52,13 +60,13 @@ run_one() { # NAME CMD...
 for t in "$BUILD"/tests/test_*; do
     [ -x "$t" ] || continue
     n=$(basename "$t")
-    [ -n "$FILTER" ] && [[ "$n" != *"$FILTER"* ]] && continue
+    wanted "$n" || continue
     run_one "$n" "$t"
 done
 for s in tests/cli/*.sh; do
     [ -f "$s" ] || continue
     n=cli_$(basename "$s" .sh) # the name printed, so FILTER=cli_gen works
-    [ -n "$FILTER" ] && [[ "$n" != *"$FILTER"* ]] && continue
+    wanted "$n" || continue
     run_one "$n" bash "$s"
 done
 [ ${#failures[@]} -gt 0 ] && echo "failing: ${failures[*]} (logs in $LOGDIR)"
