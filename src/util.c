@@ -33,6 +33,7 @@ static atomic_int g_errors;
 
 /* One line, written under stderr's lock: the three writes of a line from
  * one thread are not interleaved with another thread's. */
+static void print_line(const char *prefix, const char *fmt, va_list ap) RS_PRINTF(2, 0);
 static void print_line(const char *prefix, const char *fmt, va_list ap)
 {
     flockfile(stderr);
