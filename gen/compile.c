@@ -197,63 +197,6 @@ done:
 #include "frame.h"
 #include "gen_manifest.h"
 
-static void lit(rs_buf *b, float f)
-{
-    char t[32];
-    rs_buf_puts(b, rs_fmt_float(t, f));
-}
-
-/* const vecN NAME[n] = vecN[](...); from n * comps floats (pad with 0 to width).
- * For the SPIR-V targets the array is a global with an initializer instead
- * of a const: glslang turns a const array indexed in a loop into a copy of
- * the whole array per lookup, which Mesa's SPIR-V paths do not remove
- * (lighting at 256 x 256 on lavapipe: 2321 ms const, 131 ms global). The
- * values, and so the images, are the same. The GL SPIR-V is compiled from
- * its own text (target GEN_TARGET_GL_SPV), not from the GL GLSL one, so it
- * gets the globals too (docs/PERF.md: gl-spirv lighting 10x slower before). */
-static char *const_array(gen_target target, const char *type, int width, const char *name, const float *a,
-                         int n, int comps)
-{
-    rs_buf b = {0};
-    rs_buf_printf(&b, "%s%s %s[%d] = %s[](", target == GEN_TARGET_GL_GLSL ? "const " : "", type, name, n,
-                  type);
-    for (int i = 0; i < n; i++) {
-        rs_buf_puts(&b, i % 4 == 0 ? "\n    " : " ");
-        if (width > 1)
-            rs_buf_printf(&b, "%s(", type);
-        for (int c = 0; c < width; c++) {
-            if (c)
-                rs_buf_puts(&b, ", ");
-            lit(&b, c < comps ? a[i * comps + c] : 0.0f);
-        }
-        if (width > 1)
-            rs_buf_puts(&b, ")");
-        if (i + 1 < n)
-            rs_buf_puts(&b, ",");
-    }
-    rs_buf_puts(&b, ");");
-    return b.data;
-}
-
-static char *count_decl(int dynamic, const char *name, const char *field, int n)
-{
-    return dynamic ? rs_sprintf("#define %s (params.%s)", name, field)
-                   : rs_sprintf("const int %s = %d;", name, n);
-}
-
-static char *float_decl(int dynamic, const char *name, const char *field, float f)
-{
-    char t[32];
-    return dynamic ? rs_sprintf("#define %s (params.%s)", name, field)
-                   : rs_sprintf("const float %s = %s;", name, rs_fmt_float(t, f));
-}
-
-static char *switch_decl(int dynamic, const char *name, const char *field, int on)
-{
-    return dynamic ? rs_sprintf("#define %s_ENABLED 1\n#define %s_ON (params.%s != 0)", name, name, field)
-                   : rs_sprintf("#define %s_ENABLED %d\n#define %s_ON true", name, on ? 1 : 0, name);
-}
-
 static char *io_decl(int pass, int inputs)
 {
     const gen_pass_info *pi = &gen_passes[pass];
@@ -292,75 +235,14 @@ char *gen_subst_value(const char *name, int pass, gen_target target, const gen_o
     if (!strcmp(name, "OUTPUTS"))
         return io_decl(pass, 0);
     if (!strcmp(name, "PARAMS_BLOCK"))
-        return rs_strdup(dyn ? gen_params_glsl() : "// baked variant: no Params buffer");
-    if (!strcmp(name, "SSAO_SWITCH"))
-        return switch_decl(dyn, "SSAO", "ssao_enabled", v->ssao_enabled);
-    if (!strcmp(name, "RSM_SWITCH"))
-        return switch_decl(dyn, "RSM", "rsm_enabled", v->rsm_enabled);
-    if (!strcmp(name, "PCSS_SWITCH")) {
-        if (dyn)
-            return rs_strdup("#define PCSS_USE_PCSS 1\n#define PCSS_USE_PCF 1\n#define PCSS_USE_HARD 1\n"
-                             "#define PCSS_MODE (params.pcss_mode)");
-        int m = (int)v->pcss_mode;
-        return rs_sprintf("#define PCSS_USE_PCSS %d\n#define PCSS_USE_PCF %d\n#define PCSS_USE_HARD %d\n"
-                          "const int PCSS_MODE = %d; // 0 pcss, 1 pcf, 2 hard, 3 off",
-                          m == RS_PCSS_PCSS, m == RS_PCSS_PCF, m == RS_PCSS_HARD, m);
-    }
-    if (!strcmp(name, "SSAO_KERNEL_SIZE"))
-        return count_decl(dyn, name, "ssao_kernel", b->kernel_n);
-    if (!strcmp(name, "SSAO_NOISE_SIZE"))
-        return count_decl(dyn, name, "ssao_noise", b->noise_m);
-    if (!strcmp(name, "BLUR_SIZE"))
-        return count_decl(dyn, name, "blur_size", v->blur_size);
+        return dyn ? gen_params_glsl() : rs_strdup("// baked variant: no Params buffer");
+    char *param = gen_params_subst(name, dyn, target == GEN_TARGET_GL_GLSL, v, b);
+    if (param)
+        return param;
     if (!strcmp(name, "SSAO_DIV")) /* structural (the pass size), a constant in both modes */
         return v->ssao_scale == 0.5f    ? rs_strdup("const int SSAO_DIV = 2; // ssao.scale 0.5")
                : v->ssao_scale == 0.25f ? rs_strdup("const int SSAO_DIV = 4; // ssao.scale 0.25")
                                         : rs_strdup("const int SSAO_DIV = 1; // ssao.scale 1");
-    if (!strcmp(name, "RSM_SAMPLES"))
-        return count_decl(dyn, name, "rsm_samples", b->rsm.n);
-    if (!strcmp(name, "PCSS_SAMPLES"))
-        return count_decl(dyn, name, "pcss_samples", b->pcss.n);
-    if (!strcmp(name, "BLOCKER_SAMPLES"))
-        return count_decl(dyn, name, "pcss_blocker_samples", b->blocker.n);
-    static const struct {
-        const char *name, *field;
-        size_t off;
-    } floats[] = {
-        {"SSAO_RADIUS", "ssao_radius", offsetof(rs_variant, ssao_radius)},
-        {"SSAO_BIAS", "ssao_bias", offsetof(rs_variant, ssao_bias)},
-        {"SSAO_POWER", "ssao_power", offsetof(rs_variant, ssao_power)},
-        {"RSM_RADIUS", "rsm_radius", offsetof(rs_variant, rsm_radius)},
-        {"RSM_INTENSITY", "rsm_intensity", offsetof(rs_variant, rsm_intensity)},
-        {"RSM_MIN_DISTANCE", "rsm_min_distance", offsetof(rs_variant, rsm_min_distance)},
-        {"PCSS_BIAS_MIN", "pcss_bias_min", offsetof(rs_variant, pcss_bias_min)},
-        {"PCSS_BIAS_SLOPE", "pcss_bias_slope", offsetof(rs_variant, pcss_bias_slope)},
-        {"PCSS_PCF_RADIUS", "pcss_pcf_radius", offsetof(rs_variant, pcss_pcf_radius)},
-        {"LIGHTING_AMBIENT", "lighting_ambient", offsetof(rs_variant, lighting_ambient)},
-    };
-    for (size_t i = 0; i < RS_COUNT(floats); i++)
-        if (!strcmp(name, floats[i].name)) {
-            float f;
-            memcpy(&f, (const char *)v + floats[i].off, sizeof f);
-            return float_decl(dyn, name, floats[i].field, f);
-        }
-    if (!strcmp(name, "SSAO_KERNEL"))
-        return dyn ? rs_strdup("#define SSAO_KERNEL params.ssao_kernel_v")
-                   : const_array(target, "vec4", 4, "SSAO_KERNEL", b->kernel, b->kernel_n, 3);
-    if (!strcmp(name, "SSAO_NOISE"))
-        return dyn ? rs_strdup("#define SSAO_NOISE params.ssao_noise_v")
-                   : const_array(target, "vec2", 2, "SSAO_NOISE", b->noise, b->noise_m * b->noise_m, 2);
-    if (!strcmp(name, "RSM_POINTS"))
-        return dyn ? rs_strdup("#define RSM_POINTS params.rsm_points")
-                   : const_array(target, "vec2", 2, "RSM_POINTS", b->rsm.xy, b->rsm.n, 2);
-    if (!strcmp(name, "RSM_WEIGHTS"))
-        return dyn ? rs_strdup("#define RSM_WEIGHTS params.rsm_weights")
-                   : const_array(target, "float", 1, "RSM_WEIGHTS", b->rsm.w, b->rsm.n, 1);
-    if (!strcmp(name, "PCSS_POINTS"))
-        return dyn ? rs_strdup("#define PCSS_POINTS params.pcss_points")
-                   : const_array(target, "vec2", 2, "PCSS_POINTS", b->pcss.xy, b->pcss.n, 2);
-    if (!strcmp(name, "BLOCKER_POINTS"))
-        return dyn ? rs_strdup("#define BLOCKER_POINTS params.blocker_points")
-                   : const_array(target, "vec2", 2, "BLOCKER_POINTS", b->blocker.xy, b->blocker.n, 2);
     return NULL;
 }
 
@@ -448,7 +330,7 @@ static int specialize_stage(const gen_options *o, const rs_variant *v, const rs_
     const gen_pass_info *pi = &gen_passes[pass];
     const char *const *names = stage == 0 ? pi->vert_subst : pi->frag_subst;
     gen_subst subst[GEN_MAX_SUBST];
-    int n = 0;
+    int n = 0, n_shared = 0;
     for (; n < GEN_MAX_SUBST && names[n]; n++) {
         subst[n].name = names[n];
         subst[n].value = gen_subst_value(names[n], pass, target, o, v, b);
@@ -460,6 +342,8 @@ static int specialize_stage(const gen_options *o, const rs_variant *v, const rs_
         .display = o->display,
         .subst = subst,
         .n_subst = n,
+        .shared = gen_layout_shared_subst(&n_shared),
+        .n_shared = n_shared,
         .glsl_version = version,
         .variant_key = key,
         .generator_version = RS_VERSION,

@@ -8,6 +8,7 @@
 #include <stdint.h>
 
 #include "bake.h"
+#include "layout.h"
 #include "manifest.h"
 #include "variant.h"
 
@@ -54,25 +55,6 @@ rt_size_kind gen_pass_size(int pass, const rs_variant *v);
 rt_format gen_output_format(int pass, int output, const rs_variant *v);
 /* Every template file, in hashing order (NULL-terminated). */
 extern const char *const gen_template_files[];
-
-/* Dynamic mode: layout of the Params buffer (std430, binding 3). */
-#define GEN_PARAMS_MAX_POINTS 1024
-#define GEN_PARAMS_MAX_KERNEL 256
-#define GEN_PARAMS_MAX_NOISE 256 /* 16 x 16 */
-typedef struct gen_params_field {
-    const char *name; /* GLSL member */
-    const char *type; /* "int" "float" "vec2" "vec4" */
-    int offset;       /* bytes */
-    int count;        /* 1, or array length */
-} gen_params_field;
-extern const gen_params_field gen_params_fields[];
-extern const int gen_params_n_fields;
-#define GEN_PARAMS_SIZE 34896
-/* The GLSL declaration of the Params block. */
-const char *gen_params_glsl(void);
-/* The exact bytes of the Params buffer for V and B (little-endian),
- * GEN_PARAMS_SIZE bytes, malloc'd. */
-uint8_t *gen_params_blob(const rs_variant *v, const rs_bake *b);
 
 /* One written shader stage (paths relative to the output folder). */
 typedef struct gen_stage_files {

@@ -98,6 +98,15 @@ static int is_version_line(const char *line, size_t n)
 
 static int process_file(spec_state *s, const char *name, char *text, int depth);
 
+/* Index of the placeholder NAME (LEN bytes) in LIST, or -1. */
+static int find_subst(const gen_subst *list, int n, const char *name, size_t len)
+{
+    for (int k = 0; k < n; k++)
+        if (strlen(list[k].name) == len && !memcmp(list[k].name, name, len))
+            return k;
+    return -1;
+}
+
 /* Substitutes placeholders of one line (without its '\n') into DST. */
 static int subst_line(spec_state *s, const char *line, size_t n, int file, int lineno, rs_buf *dst)
 {
@@ -115,22 +124,23 @@ static int subst_line(spec_state *s, const char *line, size_t n, int file, int l
         while (e < n && is_ident((unsigned char)line[e]))
             e++;
         size_t len = e - a - 1;
-        int found = -1;
+        const gen_subst *sub = NULL;
         if (e < n && line[e] == '@' && len > 0) {
-            for (int k = 0; k < d->n_subst; k++)
-                if (strlen(d->subst[k].name) == len && !memcmp(d->subst[k].name, line + a + 1, len)) {
-                    found = k;
-                    break;
-                }
+            int k = find_subst(d->subst, d->n_subst, line + a + 1, len);
+            if (k >= 0) {
+                s->used[k] = 1;
+                sub = &d->subst[k];
+            } else if ((k = find_subst(d->shared, d->n_shared, line + a + 1, len)) >= 0) {
+                sub = &d->shared[k];
+            }
         }
-        if (found < 0) {
+        if (!sub) {
             int shown = (int)(len > 64 ? 64 : len);
             rs_error("%s:%d: unknown placeholder @%.*s%s", s->files[file], lineno, shown, line + a + 1,
                      (e < n && line[e] == '@') ? "@" : "");
             return RS_ERR;
         }
-        s->used[found] = 1;
-        rs_buf_puts(dst, d->subst[found].value ? d->subst[found].value : "");
+        rs_buf_puts(dst, sub->value ? sub->value : "");
         i = e + 1;
     }
     return RS_OK;

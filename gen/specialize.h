@@ -1,7 +1,8 @@
 /* specialize.h — turns a GLSL template into the source of one shader
  * variant: expands `#include "NAME"` lines (one level deep, from the same
- * template folder), replaces every `@NAME@` placeholder with the text the
- * pass supplies, rewrites the `#version` line for the target GLSL version
+ * template folder), replaces every `@NAME@` placeholder (in the template
+ * and in the files it includes) with the text the pass supplies or a
+ * shared one, rewrites the `#version` line for the target GLSL version
  * and, for GLSL 4.10, strips `binding = N` / `set = N` layout qualifiers.
  * The output opens with a header comment (template, variant key,
  * generator version) and carries a line map back to the template lines, so
@@ -37,8 +38,10 @@ typedef struct gen_spec_desc {
     const char *display;       /* folder name used in messages and headers ("templates") */
     const gen_source *sources; /* if set: files are looked up here instead of on disk */
     int n_sources;
-    const gen_subst *subst;
+    const gen_subst *subst; /* the pass's: each must be used */
     int n_subst;
+    const gen_subst *shared; /* any file may use, none must (blocks of common.glsl) */
+    int n_shared;
     int glsl_version;        /* 450 or 410 */
     const char *variant_key; /* for the header comment ("" if NULL) */
     const char *generator_version;
