@@ -16,6 +16,7 @@
 
 #include "bake.h"
 #include "compile.h"
+#include "frame.h"
 #include "gen_manifest.h"
 #include "manifest.h"
 #include "util.h"
@@ -354,9 +355,210 @@ static void test_formats(void **state)
     assert_false(rt_format_is_depth(RT_FMT_R32F));
 }
 
+/* ---- block tables (gen/layout.c, src/frame_layout.h) ---------------------- */
+
+/* The C structs the runtime fills are the tables' std140 layouts, and the
+ * Vulkan push-constant Material block (std430) lays out the same. */
+static void test_block_tables_match_c(void **state)
+{
+    (void)state;
+    const gen_block *blocks[2] = {&gen_frame_block, &gen_material_block};
+    const size_t sizes[2] = {sizeof(rs_frame_ubo), sizeof(rs_material_ubo)};
+    for (int k = 0; k < 2; k++) {
+        const gen_block *b = blocks[k];
+        assert_int_equal(gen_block_size(b), (int)sizes[k]);
+        for (int i = 0; i < b->n_members; i++) {
+            assert_int_equal(gen_block_offset(b, i), (int)b->members[i].c_offset);
+            assert_int_equal(gen_block_member_size(b, i), (int)b->members[i].c_size);
+        }
+    }
+    assert_int_equal(gen_frame_block.n_members, 10);
+    assert_int_equal(gen_block_offset(&gen_frame_block, 9), 336);
+    gen_block m430 = gen_material_block;
+    m430.rule = GEN_STD430;
+    for (int i = 0; i < m430.n_members; i++)
+        assert_int_equal(gen_block_offset(&m430, i), gen_block_offset(&gen_material_block, i));
+    assert_int_equal(gen_block_size(&gen_params_block), GEN_PARAMS_SIZE);
+}
+
+/* The std140 / std430 rules themselves, on a block made for them: std140
+ * rounds arrays of scalars and vec2 up to a vec4 stride, std430 does not. */
+static void test_layout_rules(void **state)
+{
+    (void)state;
+    const gen_block_member m[4] = {
+        {"a", "float", 1, ""}, {"v", "vec2", 3, ""}, {"f", "float", 2, ""}, {"s", "int", 1, ""}};
+    gen_block b = {"T", "t", GEN_STD430, "uniform", 0, 0, m, 4};
+    assert_int_equal(gen_block_offset(&b, 1), 8);
+    assert_int_equal(gen_block_stride(&b, 1), 8);
+    assert_int_equal(gen_block_offset(&b, 2), 32);
+    assert_int_equal(gen_block_offset(&b, 3), 40);
+    assert_int_equal(gen_block_size(&b), 48); /* end 44, rounded up to the vec2 alignment 8 */
+    b.rule = GEN_STD140;
+    assert_int_equal(gen_block_offset(&b, 1), 16);
+    assert_int_equal(gen_block_stride(&b, 1), 16);
+    assert_int_equal(gen_block_offset(&b, 2), 64);
+    assert_int_equal(gen_block_stride(&b, 2), 16);
+    assert_int_equal(gen_block_offset(&b, 3), 96);
+    assert_int_equal(gen_block_size(&b), 112);
+}
+
+typedef struct spv_block {
+    uint32_t id;         /* the struct type named NAME */
+    uint32_t offset[32]; /* per member, from OpMemberDecorate Offset */
+    uint32_t stride[32]; /* per member: its array type's ArrayStride, 0 if none */
+    int n;
+} spv_block;
+
+/* Finds the block type NAME in a module and its members' Offset and
+ * ArrayStride decorations, the layout glslang computed. */
+static int spv_find_block(const uint32_t *w, size_t n, const char *name, spv_block *out)
+{
+    memset(out, 0, sizeof *out);
+    for (size_t i = 5; i < n && w[i] >> 16;) {
+        if ((w[i] & 0xffff) == 5 /* OpName */ && !strcmp((const char *)&w[i + 2], name))
+            out->id = w[i + 1];
+        i += w[i] >> 16;
+    }
+    uint32_t types[32] = {0};
+    for (size_t i = 5; out->id && i < n && w[i] >> 16;) {
+        uint32_t op = w[i] & 0xffff, len = w[i] >> 16;
+        if (op == 72 /* OpMemberDecorate */ && w[i + 1] == out->id && w[i + 3] == 35 /* Offset */ &&
+            w[i + 2] < 32) {
+            out->offset[w[i + 2]] = w[i + 4];
+            if ((int)w[i + 2] + 1 > out->n)
+                out->n = (int)w[i + 2] + 1;
+        }
+        if (op == 30 /* OpTypeStruct */ && w[i + 1] == out->id)
+            for (uint32_t k = 0; k + 2 < len && k < 32; k++)
+                types[k] = w[i + 2 + k];
+        i += len;
+    }
+    for (size_t i = 5; out->id && i < n && w[i] >> 16;) {
+        if ((w[i] & 0xffff) == 71 /* OpDecorate */ && w[i + 2] == 6 /* ArrayStride */)
+            for (int k = 0; k < out->n; k++)
+                if (types[k] == w[i + 1])
+                    out->stride[k] = w[i + 3];
+        i += w[i] >> 16;
+    }
+    return out->id != 0;
+}
+
+static void check_block_spv(const uint32_t *w, size_t n, const gen_block *b)
+{
+    spv_block sb;
+    assert_true(spv_find_block(w, n, b->name, &sb));
+    assert_int_equal(sb.n, b->n_members);
+    for (int i = 0; i < b->n_members; i++) {
+        assert_int_equal(sb.offset[i], gen_block_offset(b, i));
+        if (b->members[i].count > 1)
+            assert_int_equal(sb.stride[i], gen_block_stride(b, i));
+    }
+}
+
+/* The generated block texts compile, and glslang gives every member the
+ * offset (and every array the stride) the tables computed: GL SPIR-V
+ * (Material std140) and Vulkan SPIR-V (Material push constants). */
+static void test_block_offsets_glslang(void **state)
+{
+    (void)state;
+    char *frame = gen_block_glsl(&gen_frame_block);
+    char *mat = gen_block_glsl(&gen_material_block);
+    char *params = gen_params_glsl();
+    char *src = rs_sprintf("#version 450 core\n%s\n%s\n%s\nlayout(location = 0) out vec4 o;\n"
+                           "void main() { o = frame.eye + material.kd + vec4(params.rsm_radius); }\n",
+                           frame, mat, params);
+    gen_target targets[2] = {GEN_TARGET_GL_SPV, GEN_TARGET_VK_SPV};
+    for (int t = 0; t < 2; t++) {
+        uint32_t *w = NULL;
+        size_t n = 0;
+        gen_compile_desc cd = {.source = src, .stage = GEN_STAGE_FRAG, .target = targets[t]};
+        assert_int_equal(gen_compile(&cd, &w, &n), RS_OK);
+        check_block_spv(w, n, &gen_frame_block);
+        check_block_spv(w, n, &gen_material_block);
+        check_block_spv(w, n, &gen_params_block);
+        free(w);
+    }
+    free(src);
+    free(frame);
+    free(mat);
+    free(params);
+}
+
+/* One row gives the baked constant, the dynamic read and the bytes. */
+static void test_params_rows(void **state)
+{
+    (void)state;
+    rs_variant v;
+    rs_variant_defaults(&v);
+    v.rsm_radius = 0.125f;
+    v.blur_size = 6;
+    v.rsm_enabled = 0;
+    rs_bake b;
+    memset(&b, 0, sizeof b);
+    assert_int_equal(rs_bake_build(&v, &b), RS_OK);
+    char *t = gen_params_subst("RSM_RADIUS", 0, 1, &v, &b);
+    assert_string_equal(t, "const float RSM_RADIUS = 0.125;");
+    free(t);
+    t = gen_params_subst("RSM_RADIUS", 1, 1, &v, &b);
+    assert_string_equal(t, "#define RSM_RADIUS (params.rsm_radius)");
+    free(t);
+    t = gen_params_subst("BLUR_SIZE", 0, 1, &v, &b);
+    assert_string_equal(t, "const int BLUR_SIZE = 6;");
+    free(t);
+    t = gen_params_subst("RSM_SWITCH", 0, 1, &v, &b);
+    assert_string_equal(t, "#define RSM_ENABLED 0\n#define RSM_ON true");
+    free(t);
+    t = gen_params_subst("SSAO_SWITCH", 1, 1, &v, &b);
+    assert_string_equal(t, "#define SSAO_ENABLED 1\n#define SSAO_ON (params.ssao_enabled != 0)");
+    free(t);
+    t = gen_params_subst("SSAO_NOISE", 1, 0, &v, &b);
+    assert_string_equal(t, "#define SSAO_NOISE params.ssao_noise_v");
+    free(t);
+    t = gen_params_subst("RSM_WEIGHTS", 0, 0, &v, &b); /* SPIR-V: a global, not const */
+    assert_true(!strncmp(t, "float RSM_WEIGHTS[151] = float[](", 33));
+    free(t);
+    assert_null(gen_params_subst("SSAO_DIV", 0, 1, &v, &b));
+    assert_null(gen_params_subst("NO_SUCH", 1, 1, &v, &b));
+
+    /* the blob: each value at its table offset, the kernel's w and the
+     * tails past the counts zero */
+    const gen_block *pb = &gen_params_block;
+    uint8_t *blob = gen_params_blob(&v, &b);
+    int32_t i32;
+    float f;
+    for (int i = 0; i < pb->n_members; i++) {
+        const char *nm = pb->members[i].name;
+        int off = gen_block_offset(pb, i);
+        if (!strcmp(nm, "rsm_radius")) {
+            memcpy(&f, blob + off, 4);
+            assert_true(f == 0.125f);
+        } else if (!strcmp(nm, "blur_size")) {
+            memcpy(&i32, blob + off, 4);
+            assert_int_equal(i32, 6);
+        } else if (!strcmp(nm, "ssao_kernel_v")) {
+            memcpy(&f, blob + off + 16 + 8, 4); /* k_1.z */
+            assert_true(f == b.kernel[3 + 2]);
+            memcpy(&f, blob + off + 16 + 12, 4); /* k_1.w */
+            assert_true(f == 0.0f);
+        } else if (!strcmp(nm, "rsm_weights")) {
+            memcpy(&f, blob + off + 4 * (b.rsm.n - 1), 4);
+            assert_true(f == b.rsm.w[b.rsm.n - 1]);
+            memcpy(&f, blob + off + 4 * b.rsm.n, 4);
+            assert_true(f == 0.0f);
+        }
+    }
+    free(blob);
+    rs_bake_free(&b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_block_tables_match_c),
+        cmocka_unit_test(test_layout_rules),
+        cmocka_unit_test(test_block_offsets_glslang),
+        cmocka_unit_test(test_params_rows),
         cmocka_unit_test(test_formats),
         cmocka_unit_test(test_keys_and_determinism),
         cmocka_unit_test(test_tamper_and_version),

@@ -139,6 +139,88 @@ static void test_unused_placeholder(void **state)
     assert_non_null(strstr(err, "tpl/u.frag:1: placeholder @B@ supplied but not used"));
 }
 
+/* Shared placeholders (the Frame / Material blocks of common.glsl) are
+ * substituted in the template and in the files it includes, and may go
+ * unused; a pass's own placeholder inside an include is substituted too. */
+static void test_shared_placeholders_in_includes(void **state)
+{
+    (void)state;
+    gen_source src[2] = {
+        {"s.frag", "#version 450 core\n#include \"common.glsl\"\nvoid main() {}\n"},
+        {"common.glsl", "@BLOCK@\nfloat common_fn() { return @ONE@; }\n"},
+    };
+    gen_subst subst[1] = {{"ONE", "1.0"}};
+    gen_subst shared[2] = {{"BLOCK", "uniform B {\n    vec4 x;\n} b;"}, {"UNUSED", "never"}};
+    gen_spec_desc d = {.template_name = "s.frag",
+                       .sources = src,
+                       .n_sources = 2,
+                       .subst = subst,
+                       .n_subst = 1,
+                       .shared = shared,
+                       .n_shared = 2};
+    gen_spec_out o;
+    assert_int_equal(gen_specialize(&d, &o), RS_OK);
+    assert_non_null(strstr(o.text, "\nuniform B {\n    vec4 x;\n} b;\nfloat common_fn() { return 1.0; }\n"));
+    assert_null(strstr(o.text, "never"));
+    assert_null(strchr(o.text, '@'));
+    /* the block's lines map to the placeholder's line in common.glsl */
+    char buf[128];
+    gen_spec_origin(&o, 5, buf, sizeof buf);
+    assert_string_equal(buf, "templates/common.glsl:1");
+    gen_spec_out_free(&o);
+
+    /* a pass placeholder of the same name wins over the shared one */
+    gen_subst own[2] = {{"ONE", "1.0"}, {"BLOCK", "// own"}};
+    d.subst = own;
+    d.n_subst = 2;
+    assert_int_equal(gen_specialize(&d, &o), RS_OK);
+    assert_non_null(strstr(o.text, "\n// own\n"));
+    gen_spec_out_free(&o);
+
+    /* without the shared list the include's placeholder is unknown */
+    d.n_shared = 0;
+    d.subst = subst;
+    d.n_subst = 1;
+    capture_begin();
+    int rc = gen_specialize(&d, &o);
+    const char *err = capture_end();
+    assert_int_equal(rc, RS_ERR);
+    assert_string_equal(err, "rsmc: templates/common.glsl:1: unknown placeholder @BLOCK@\n");
+}
+
+/* The real templates: common.glsl gets the Frame block from the table and
+ * the Material block (inside its #if USES_MATERIAL) with the Vulkan
+ * push-constant variant. */
+static void test_common_blocks_from_table(void **state)
+{
+    (void)state;
+    const char *root = getenv("ROOT");
+    char tdir[1024];
+    snprintf(tdir, sizeof tdir, "%s/templates", root ? root : ".");
+    int n_shared = 0;
+    const gen_subst *shared = gen_layout_shared_subst(&n_shared);
+    assert_int_equal(n_shared, 2);
+    assert_string_equal(shared[0].name, "FRAME_BLOCK");
+    assert_string_equal(shared[1].name, "MATERIAL_BLOCK");
+    gen_subst subst[1] = {{"SCENE_MATRIX", "frame.view_proj"}};
+    gen_spec_desc d = {.template_name = "scene.vert",
+                       .template_dir = tdir,
+                       .subst = subst,
+                       .n_subst = 1,
+                       .shared = shared,
+                       .n_shared = n_shared};
+    gen_spec_out o;
+    assert_int_equal(gen_specialize(&d, &o), RS_OK);
+    assert_non_null(
+        strstr(o.text, "layout(std140, binding = 0) uniform Frame {\n    mat4 view;            //   0\n"));
+    assert_non_null(
+        strstr(o.text, "    ivec4 screen;         // 336 x = width, y = height, z = rsm size\n} frame;\n"));
+    assert_non_null(strstr(o.text, "#ifdef VULKAN\nlayout(push_constant, std430) uniform Material {\n#else\n"
+                                   "layout(std140, binding = 1) uniform Material {\n#endif\n    vec4 kd;"));
+    assert_null(strchr(o.text, '@'));
+    gen_spec_out_free(&o);
+}
+
 static void test_missing_include(void **state)
 {
     (void)state;
@@ -260,10 +342,15 @@ static void test_vertex_id_per_target(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_substitution_and_line_map), cmocka_unit_test(test_unknown_placeholder),
-        cmocka_unit_test(test_unused_placeholder),        cmocka_unit_test(test_missing_include),
-        cmocka_unit_test(test_strip_bindings_410),        cmocka_unit_test(test_float_literals_round_trip),
+        cmocka_unit_test(test_substitution_and_line_map),
+        cmocka_unit_test(test_unknown_placeholder),
+        cmocka_unit_test(test_unused_placeholder),
+        cmocka_unit_test(test_missing_include),
+        cmocka_unit_test(test_strip_bindings_410),
+        cmocka_unit_test(test_float_literals_round_trip),
         cmocka_unit_test(test_vertex_id_per_target),
+        cmocka_unit_test(test_shared_placeholders_in_includes),
+        cmocka_unit_test(test_common_blocks_from_table),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
