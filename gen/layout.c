@@ -156,11 +156,23 @@ static const gen_block_member frame_members[] = {RS_FRAME_MEMBERS(FRAME_ROW)};
 static const gen_block_member material_members[] = {RS_MATERIAL_MEMBERS(MATERIAL_ROW)};
 
 const gen_block gen_frame_block = {
-    "Frame", "frame", GEN_STD140, "uniform", RS_BINDING_FRAME, 0, frame_members, (int)RS_COUNT(frame_members),
+    .name = "Frame",
+    .instance = "frame",
+    .rule = GEN_STD140,
+    .storage = "uniform",
+    .binding = RS_BINDING_FRAME,
+    .members = frame_members,
+    .n_members = (int)RS_COUNT(frame_members),
 };
 const gen_block gen_material_block = {
-    "Material",          "material", GEN_STD140,       "uniform",
-    RS_BINDING_MATERIAL, 1,          material_members, (int)RS_COUNT(material_members),
+    .name = "Material",
+    .instance = "material",
+    .rule = GEN_STD140,
+    .storage = "uniform",
+    .binding = RS_BINDING_MATERIAL,
+    .vulkan_push_constant = 1,
+    .members = material_members,
+    .n_members = (int)RS_COUNT(material_members),
 };
 
 static pthread_once_t shared_once = PTHREAD_ONCE_INIT;
@@ -346,7 +358,13 @@ enum { GEN_PARAMS_ROWS(PARAM_INDEX) N_PARAMS };
 static const param_row params_rows[] = {GEN_PARAMS_ROWS(PARAM_ROW)};
 
 const gen_block gen_params_block = {
-    "Params", "params", GEN_STD430, "readonly buffer", RS_BINDING_PARAMS, 0, params_members, N_PARAMS,
+    .name = "Params",
+    .instance = "params",
+    .rule = GEN_STD430,
+    .storage = "readonly buffer",
+    .binding = RS_BINDING_PARAMS,
+    .members = params_members,
+    .n_members = N_PARAMS,
 };
 
 char *gen_params_glsl(void)
