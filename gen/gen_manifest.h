@@ -9,30 +9,13 @@
 #include <stdint.h>
 
 #include "bake.h"
+#include "layout.h"
 #include "manifest.h"
 #include "pass_table.h"
 #include "variant.h"
 
 #define GEN_MAX_SUBST 24
 
-/* Dynamic mode: layout of the Params buffer (std430, binding 3). */
-#define GEN_PARAMS_MAX_POINTS 1024
-#define GEN_PARAMS_MAX_KERNEL 256
-#define GEN_PARAMS_MAX_NOISE 256 /* 16 x 16 */
-typedef struct gen_params_field {
-    const char *name; /* GLSL member */
-    const char *type; /* "int" "float" "vec2" "vec4" */
-    int offset;       /* bytes */
-    int count;        /* 1, or array length */
-} gen_params_field;
-extern const gen_params_field gen_params_fields[];
-extern const int gen_params_n_fields;
-#define GEN_PARAMS_SIZE 34896
-/* The GLSL declaration of the Params block. */
-const char *gen_params_glsl(void);
-/* The exact bytes of the Params buffer for V and B (little-endian),
- * GEN_PARAMS_SIZE bytes, malloc'd. */
-uint8_t *gen_params_blob(const rs_variant *v, const rs_bake *b);
 
 /* One written shader stage (paths relative to the output folder). */
 typedef struct gen_stage_files {

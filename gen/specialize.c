@@ -121,6 +121,15 @@ static const char *resolve(spec_state *s, const char *name, size_t len)
     return s->resolved[s->n_resolved++].value;
 }
 
+/* Index of the placeholder NAME (LEN bytes) in LIST, or -1. */
+static int find_subst(const gen_subst *list, int n, const char *name, size_t len)
+{
+    for (int k = 0; k < n; k++)
+        if (strlen(list[k].name) == len && !memcmp(list[k].name, name, len))
+            return k;
+    return -1;
+}
+
 /* Substitutes placeholders of one line (without its '\n') into DST. */
 static int subst_line(spec_state *s, const char *line, size_t n, int file, int lineno, rs_buf *dst)
 {
@@ -138,25 +147,25 @@ static int subst_line(spec_state *s, const char *line, size_t n, int file, int l
         while (e < n && is_ident((unsigned char)line[e]))
             e++;
         size_t len = e - a - 1;
-        int found = -1;
+        const gen_subst *sub = NULL;
         if (e < n && line[e] == '@' && len > 0) {
-            for (int k = 0; k < d->n_subst; k++)
-                if (strlen(d->subst[k].name) == len && !memcmp(d->subst[k].name, line + a + 1, len)) {
-                    found = k;
-                    break;
-                }
+            int k = find_subst(d->subst, d->n_subst, line + a + 1, len);
+            if (k >= 0) {
+                s->used[k] = 1;
+                sub = &d->subst[k];
+            } else if ((k = find_subst(d->shared, d->n_shared, line + a + 1, len)) >= 0) {
+                sub = &d->shared[k];
+            }
         }
-        const char *value = found >= 0 ? d->subst[found].value : NULL;
-        if (found < 0 && e < n && line[e] == '@' && len > 0)
+        const char *value = sub ? sub->value : NULL;
+        if (!sub && e < n && line[e] == '@' && len > 0)
             value = resolve(s, line + a + 1, len);
-        if (found < 0 && !value) {
+        if (!sub && !value) {
             int shown = (int)(len > 64 ? 64 : len);
             rs_error("%s:%d: unknown placeholder @%.*s%s", s->files[file], lineno, shown, line + a + 1,
                      (e < n && line[e] == '@') ? "@" : "");
             return RS_ERR;
         }
-        if (found >= 0)
-            s->used[found] = 1;
         rs_buf_puts(dst, value ? value : "");
         i = e + 1;
     }

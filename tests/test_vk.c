@@ -263,10 +263,10 @@ static void t_vs_gl(void **state)
 {
     (void)state;
     const char *rg = render("gl", 0, "gl-base"), *rv = render("vk", 0, "vk-base");
-    for (int i = 0; i < 5; i++) {
+    for (int i = 0; i < g_m.n_passes; i++) {
         rc_pass a, b;
-        assert_int_equal(rc_load(rg, PASSES[i], &a), RS_OK);
-        assert_int_equal(rc_load(rv, PASSES[i], &b), RS_OK);
+        assert_int_equal(rc_load(rg, g_m.passes[i].name, &a), RS_OK);
+        assert_int_equal(rc_load(rv, g_m.passes[i].name, &b), RS_OK);
         assert_int_equal(a.n, b.n);
         for (int k = 0; k < a.n; k++) {
             const rs_layer *la = &a.l[k], *lb = rc_layer(&b, la->name);
@@ -279,7 +279,7 @@ static void t_vs_gl(void **state)
             for (size_t j = 0; j < n; j++)
                 if (fabs((double)la->data[j] - lb->data[j]) > mx)
                     mx = fabs((double)la->data[j] - lb->data[j]);
-            print_message("# gl vs vk: %s.%s %dx%dx%d max |diff| = %.3g\n", PASSES[i], la->name, la->w, la->h,
+            print_message("# gl vs vk: %s.%s %dx%dx%d max |diff| = %.3g\n", g_m.passes[i].name, la->name, la->w, la->h,
                           la->channels, mx);
         }
         rc_free(&a);
