@@ -5,12 +5,12 @@
 #include <glslang/Include/glslang_c_interface.h>
 #include <glslang/Public/resource_limits_c.h>
 #include <pthread.h>
-#include <spirv-tools/libspirv.h>
 #include <stdio.h>
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "spirv_check.h"
 #include "util.h"
 
 static pthread_once_t g_once = PTHREAD_ONCE_INIT;
@@ -74,16 +74,10 @@ static void report_log(const gen_compile_desc *d, const char *log, const char *w
     rs_error("%s: %.*s (variant %s)", origin, len, e, key);
 }
 
-int gen_validate_spv(gen_target target, const uint32_t *words, size_t n_words, char **msg)
+/* The validator's environment for a SPIR-V target. */
+static rs_spv_env spv_env(gen_target t)
 {
-    spv_context ctx = spvContextCreate(target == GEN_TARGET_VK_SPV ? SPV_ENV_VULKAN_1_1 : SPV_ENV_OPENGL_4_5);
-    spv_diagnostic diag = NULL;
-    spv_result_t r = spvValidateBinary(ctx, words, n_words, &diag);
-    if (msg)
-        *msg = (r != SPV_SUCCESS) ? rs_strdup(diag && diag->error ? diag->error : "invalid module") : NULL;
-    spvDiagnosticDestroy(diag);
-    spvContextDestroy(ctx);
-    return r == SPV_SUCCESS ? RS_OK : RS_ERR;
+    return t == GEN_TARGET_VK_SPV ? RS_SPV_VULKAN_1_1 : RS_SPV_OPENGL_4_5;
 }
 
 int gen_compile(const gen_compile_desc *d, uint32_t **words, size_t *n_words)
@@ -168,7 +162,7 @@ int gen_compile(const gen_compile_desc *d, uint32_t **words, size_t *n_words)
     uint32_t *w = rs_malloc(n * sizeof *w);
     glslang_program_SPIRV_get(prog, w);
     char *msg = NULL;
-    if (gen_validate_spv(d->target, w, n, &msg) != RS_OK) {
+    if (rs_spirv_validate(spv_env(d->target), w, n, &msg) != RS_OK) {
         char origin[512] = "shader";
         if (d->map)
             gen_spec_origin(d->map, 0, origin, sizeof origin);

@@ -10,7 +10,7 @@
  * -O (optimize): glslang runs its SPIRV-Tools optimizer pipeline while it
  * generates the module (SPIRV-Tools 2023.1 has no C optimizer API, and
  * glslang 12 runs the pipeline only with optimize_size); the result is
- * validated again by us.
+ * validated again by us (rs_spirv_validate, src/spirv_check.h).
  *
  * Errors: one line "TEMPLATE:LINE: <glslang message> (variant KEY)" where
  * TEMPLATE:LINE is mapped back through the specializer's line map.
@@ -40,9 +40,6 @@ void gen_compile_init(void);
 /* Compiles; for SPIR-V targets *words and *n_words receive a malloc'd module
  * (NULL and 0 for GEN_TARGET_GL_GLSL). RS_OK or RS_ERR (message printed). */
 int gen_compile(const gen_compile_desc *d, uint32_t **words, size_t *n_words);
-/* Validates a SPIR-V module for TARGET (VK or GL). RS_OK or RS_ERR;
- * the validator's message goes to MSG (malloc'd) when MSG is not NULL. */
-int gen_validate_spv(gen_target target, const uint32_t *words, size_t n_words, char **msg);
 
 #endif
 

@@ -18,7 +18,7 @@
 #include <string.h>
 
 #include "backend.h"
-#include "compile.h" /* gen_validate_spv */
+#include "spirv_check.h"
 #include "util.h"
 
 typedef struct gl_pass {
@@ -138,7 +138,7 @@ static GLuint compile_stage(rt_device *dev, const rt_pass_desc *p, GLenum type, 
         /* Mesa does not validate GL SPIR-V (invalid modules are undefined
          * behaviour and can crash the linker), so validate first. */
         char *msg = NULL;
-        if (gen_validate_spv(GEN_TARGET_GL_SPV, c->spv_gl, c->spv_gl_words, &msg) != RS_OK) {
+        if (rs_spirv_validate(RS_SPV_OPENGL_4_5, c->spv_gl, c->spv_gl_words, &msg) != RS_OK) {
             char line[512];
             snprintf(line, sizeof line, "%s", msg ? msg : "validation failed");
             one_line(line);

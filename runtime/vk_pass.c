@@ -16,7 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "compile.h" /* gen_validate_spv */
+#include "spirv_check.h"
 #include "util.h"
 #include "vk_internal.h"
 
@@ -85,13 +85,8 @@ static int make_module(rt_device *d, const char *ctx, const char *stage, const r
     /* invalid SPIR-V is undefined behaviour for vkCreateShaderModule (lavapipe
      * can fail the pipeline with VK_ERROR_UNKNOWN or crash): validate first */
     char *msg = NULL;
-    if (gen_validate_spv(GEN_TARGET_VK_SPV, c->spv_vk, c->spv_vk_words, &msg) != RS_OK) {
-        char line[512];
-        snprintf(line, sizeof line, "%s", msg ? msg : "validation failed");
-        for (char *q = line; *q; q++)
-            if (*q == '\n' || *q == '\r')
-                *q = ' ';
-        rs_error("vk: %s%s shader: invalid SPIR-V: %s", ctx, stage, line);
+    if (rs_spirv_validate(RS_SPV_VULKAN_1_1, c->spv_vk, c->spv_vk_words, &msg) != RS_OK) {
+        rs_error("vk: %s%s shader: invalid SPIR-V: %.400s", ctx, stage, msg ? msg : "validation failed");
         free(msg);
         return RS_ERR;
     }

@@ -18,6 +18,7 @@
 #include "compile.h"
 #include "gen_manifest.h"
 #include "manifest.h"
+#include "spirv_check.h"
 #include "util.h"
 #include "variant.h"
 
@@ -93,10 +94,10 @@ static void check_manifest(const char *dir, const rs_variant *v, const gen_optio
         assert_int_equal(m.passes[i].vert.spv_vk[0], 0x07230203);
         assert_int_equal(m.passes[i].frag.spv_gl[0], 0x07230203);
         assert_int_equal(
-            gen_validate_spv(GEN_TARGET_VK_SPV, m.passes[i].frag.spv_vk, m.passes[i].frag.spv_vk_words, NULL),
+            rs_spirv_validate(RS_SPV_VULKAN_1_1, m.passes[i].frag.spv_vk, m.passes[i].frag.spv_vk_words, NULL),
             RS_OK);
         assert_int_equal(
-            gen_validate_spv(GEN_TARGET_GL_SPV, m.passes[i].frag.spv_gl, m.passes[i].frag.spv_gl_words, NULL),
+            rs_spirv_validate(RS_SPV_OPENGL_4_5, m.passes[i].frag.spv_gl, m.passes[i].frag.spv_gl_words, NULL),
             RS_OK);
         assert_int_equal(m.passes[i].uses_params, o->dynamic && i >= 2);
         assert_non_null(strstr(m.passes[i].frag.glsl, key));
