@@ -18,7 +18,7 @@
 
 #include "spirv_check.h"
 #include "util.h"
-#include "vk_internal.h"
+#include "vk_pass.h"
 
 /* Locations of the vertex shader's Input variables (bit i = location i),
  * from the SPIR-V: only those attributes are declared, so the validation

@@ -1,11 +1,13 @@
-/* vk_internal.h — private to the Vulkan backend (runtime/vk.c, runtime/vk_pass.c).
+/* vk_device.h — the lower half of the Vulkan backend, private to it
+ * (runtime/vk_device.c; used by runtime/vk_pass.c and runtime/vk.c, which
+ * sit above it: nothing here calls up into them).
  * Include after "#define VK_NO_PROTOTYPES" and <vulkan/vulkan.h>.
  *
  * The entry-point table: every Vulkan function the backend calls is a member
  * of rt_device named after the function, loaded at create time (libvulkan is
  * dlopen'ed, never linked). */
-#ifndef RSMC_VK_INTERNAL_H
-#define RSMC_VK_INTERNAL_H
+#ifndef RSMC_VK_DEVICE_H
+#define RSMC_VK_DEVICE_H
 
 #include "backend.h"
 
@@ -64,7 +66,8 @@ typedef struct vk_image {
     uint32_t w, h, levels;
 } vk_image;
 
-/* One manifest pass. Scene passes have one descriptor set per albedo
+/* One manifest pass, built by vk_pass.c; declared here only because the
+ * device struct below holds the array of them. Scene passes have one descriptor set per albedo
  * texture plus one for the white stand-in (index n_tex); fullscreen passes one. */
 typedef struct vk_pass {
     uint32_t w, h;
@@ -80,6 +83,9 @@ typedef struct vk_pass {
     VkDescriptorSet *sets; /* n_sets, inside d->set_store */
 } vk_pass;
 
+/* The whole backend's state: one struct, so the layers above share it
+ * without getters; vk_device.c fills the loading, instance, device and
+ * command fields, vk.c the scene resources, vk_pass.c the passes. */
 struct rt_device {
     void *lib; /* dlopen("libvulkan.so.1") */
     PFN_vkGetInstanceProcAddr vkGetInstanceProcAddr;
@@ -128,24 +134,57 @@ struct rt_device {
     vk_pass pass[RT_MAX_PASSES];
 };
 
-/* vk.c */
+/* ---- errors ---- */
+/* RS_ERR with the first validation message when one arrived, else RS_OK. */
 int rt_vk_check_valid(rt_device *d);
+/* One error line "vk: CTX FN: VK_RESULT" (a pending validation message
+ * wins); returns RS_ERR. CTX is "" or "pass 'x': ". */
 int rt_vk_fail(rt_device *d, const char *ctx, const char *fn, VkResult r);
+/* "d->vkFoo(d->dev, ...)" -> "vkFoo" (a static buffer, for VK_TRY). */
 const char *rt_vk_call_name(const char *expr);
+
+/* ---- open / close ---- */
+/* dlopen()s libvulkan, creates the instance (with the validation layer and
+ * messenger when d->validate) and the device; fills d->props, d->memprops,
+ * d->qfam, d->ts_valid_bits, d->queue. RS_OK or RS_ERR (one line). */
+int rt_vk_device_open(rt_device *d);
+/* Every rt_format as an optimal-tiling attachment, and the albedo sRGB format. */
+int rt_vk_check_formats(rt_device *d);
+/* d->cpool, d->cmd, d->xcmd, d->fence and (timestamps permitting) d->qpool
+ * with two queries per pass. */
+int rt_vk_commands_init(rt_device *d, int n_passes);
+/* Destroys what the three calls above made (the caller has destroyed
+ * everything else made on the device); a validation message on the way is
+ * printed as a warning. Leaves *d to the caller to free. */
+void rt_vk_device_close(rt_device *d);
+
+/* ---- memory, buffers, images ---- */
+/* A host-visible, coherent buffer, mapped for its whole life; PREFER are
+ * memory flags taken when some type has them. */
+int rt_vk_buffer_create(rt_device *d, const char *ctx, VkDeviceSize size, VkBufferUsageFlags usage,
+                        VkMemoryPropertyFlags prefer, vk_buffer *b);
+void rt_vk_buffer_destroy(rt_device *d, vk_buffer *b); /* zeroes *b; a zeroed *b is a no-op */
+/* A W x H attachment of format F: sampled, transfer source and destination. */
+int rt_vk_image_create(rt_device *d, const char *ctx, uint32_t w, uint32_t h, rt_format f, vk_image *im);
+/* An RGBA8 sRGB image with TX's mip levels, uploaded and left in
+ * SHADER_READ_ONLY_OPTIMAL. */
+int rt_vk_texture_upload(rt_device *d, const rs_texture *tx, vk_image *im, const char *ctx);
+void rt_vk_image_destroy(rt_device *d, vk_image *im); /* zeroes *im */
 void rt_vk_barrier(rt_device *d, VkCommandBuffer cb, const vk_image *im, VkImageLayout from, VkImageLayout to,
                    VkPipelineStageFlags ss, VkAccessFlags sa, VkPipelineStageFlags ds, VkAccessFlags da);
+
+/* ---- commands ---- */
+/* One-shot work on d->xcmd: begin, (the caller records), end = submit and wait. */
 int rt_vk_oneshot_begin(rt_device *d, const char *ctx);
 int rt_vk_oneshot_end(rt_device *d, const char *ctx);
+/* Submits CB, waits on d->fence, then checks for validation messages. */
 int rt_vk_submit_wait(rt_device *d, VkCommandBuffer cb, const char *ctx);
-VkImageLayout rt_vk_rest_layout(rt_format f);
-VkFormat rt_vk_format(rt_format f);
-int rt_vk_image_create(rt_device *d, const char *ctx, uint32_t w, uint32_t h, rt_format f, vk_image *im);
-void rt_vk_image_destroy(rt_device *d, vk_image *im);
 
-/* vk_pass.c */
-int rt_vk_make_passes(rt_device *d); /* attachments (cleared), render passes, pipelines, sets */
-void rt_vk_pass_deinit(rt_device *d, vk_pass *p);
-int rt_vk_record(rt_device *d, int first_pass); /* records d->cmd */
+/* ---- formats ---- */
+VkFormat rt_vk_format(rt_format f);
+int rt_vk_is_half(rt_format f);               /* stored as 16-bit floats */
+size_t rt_vk_texel_bytes(rt_format f);        /* in the image and in the staging buffer */
+VkImageLayout rt_vk_rest_layout(rt_format f); /* between operations (see vk.c) */
 
 /* Returns the error line for a failed call, naming the function. */
 #define VK_TRY(d, ctx, call)                                                                                 \
