@@ -4,7 +4,10 @@
  *   rsmc diff RUN_A RUN_B [-o DIR] [--tolerances FILE.ini] [--same]
  *
  * Compares every attachment of every pass image (PASS.exr) found in either
- * folder: the five passes in pipeline order, then any other *.exr by name.
+ * folder, in the runs' own pass order (run.json "passes": A's, then any only
+ * B lists), then any other *.exr by name; "first diverging pass" follows
+ * that order, so a pass added to the pass table is compared and reported
+ * with no change here.
  * A pass or attachment missing on one side, or differing in size or channel
  * count, is a failing row naming it. Prints one table row per attachment and
  * the last line "diff: N attachments, N within tolerance, N over".
@@ -30,326 +33,10 @@
 #include "cli.h"
 #include "diffcore.h"
 #include "image.h"
+#include "report.h"
 #include "util.h"
 
-/* Default tolerances per attachment kind, measured across gl / vk / gl-spirv
- * (Mesa llvmpipe / lavapipe, 2026-12-14; tables and commands in
- * docs/EQUIVALENCE.md): seed variant, Cornell box 512x512, bunny, sponza and
- * conference room 256x256, rsm.size 256, all three backend pairs, plus the
- * variant matrix of tests/cli/equivalence.sh. Every difference is either
- * bulk rounding (most pixels, tiny) or an outlier (a pixel where the two
- * rasterisers or a comparison pick differently: an SSAO sample or a shadow
- * lookup flipping at its threshold, coincident faces of different materials
- * in the conference room). The value bounds the bulk, about 5x its worst;
- * the fraction bounds the outliers, 3-10x their worst:
- *   position  worst 5.2e-5 rel (conference rsm; 2.3e-5 gbuffer)  -> 3e-4
- *   normal    worst 0.22 deg (conference gbuffer; 0.04 elsewhere) -> 1 deg;
- *             outliers 0.029 % (conference rsm, coincident faces)  -> 0.2 %
- *   depth     worst 1.36e-5 (conference rsm, D32F ortho)           -> 5e-5
- *   lightpos  worst 1.5e-5                                         -> 1e-4
- *   ao        bulk 1.5e-3 (half floats); outliers 0.021 = 1/48 (one
- *             SSAO sample) on 0.017 % (sponza)                     -> 0.01, 0.1 %
- *   color     bulk < 2e-3; outliers (shadow / SSAO flips, coincident
- *             faces) up to 0.74 on 0.017 % (conference)            -> 0.01, 0.1 %
- *   flux      bulk 9.8e-4; outliers 0.081 % (conference rsm)       -> 0.01, 0.5 %
- *   albedo, emissive  bulk 4.9e-4; one outlier pixel (0.0015 %)    -> 0.01, 0.1 %
- * Absolute colour bounds assume HDR values below 16 (one half-float ulp is
- * 0.0078 up to 16): for brighter scenes pass --tolerances. Negative checks
- * (docs/EQUIVALENCE.md, tests/cli/equivalence.sh): rsm.intensity 1.0 vs 1.1,
- * ssao.radius 0.5 vs 0.6, ssao.bias 0.025 vs 0.03, rsm.radius 0.09 vs 0.1
- * and a one-pixel camera shift all fail. */
-static const rs_tol default_tol[RS_KIND_COUNT] = {
-    [RS_KIND_POSITION] = {3e-4, 0.001}, /* relative to the scene extent */
-    [RS_KIND_NORMAL] = {1.0, 0.002},    /* degrees */
-    [RS_KIND_DEPTH] = {5e-5, 0.001},    /* absolute */
-    [RS_KIND_AO] = {0.01, 0.001},       /* absolute */
-    [RS_KIND_COLOR] = {0.01, 0.001},    /* absolute, linear HDR */
-    [RS_KIND_FLUX] = {0.01, 0.005},     [RS_KIND_ALBEDO] = {0.01, 0.001},
-    [RS_KIND_LIGHTPOS] = {1e-4, 0.001}, [RS_KIND_EMISSIVE] = {0.01, 0.001},
-};
-
-static const char *const kind_names[RS_KIND_COUNT] = {
-    "position", "normal", "depth", "ao", "color", "flux", "albedo", "lightpos", "emissive",
-};
-
-/* Pipeline order; other EXR files in a run folder follow, sorted by name. */
-static const char *const pipeline[] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
 #define RT_LAYERS_CAP 16
-
-/* ------------------------------------------------------------------ tolerances */
-
-void rs_tol_defaults(rs_tol_table *t)
-{
-    memset(t, 0, sizeof(*t));
-    memcpy(t->kind, default_tol, sizeof(default_tol));
-}
-
-const char *rs_tol_kind_name(rs_tol_kind k)
-{
-    assert(k >= 0 && k < RS_KIND_COUNT);
-    return kind_names[k];
-}
-
-const char *rs_tol_unit(rs_tol_kind k)
-{
-    return k == RS_KIND_POSITION ? "rel" : k == RS_KIND_NORMAL ? "deg" : "abs";
-}
-
-rs_tol_kind rs_tol_kind_of(const char *attachment)
-{
-    for (int k = 0; k < RS_KIND_COUNT; k++)
-        if (!strcmp(attachment, kind_names[k]))
-            return (rs_tol_kind)k;
-    return RS_KIND_COLOR;
-}
-
-rs_tol rs_tol_for(const rs_tol_table *t, const char *pass, const char *att)
-{
-    rs_tol tol = t->kind[rs_tol_kind_of(att)];
-    char name[128];
-    snprintf(name, sizeof(name), "%s.%s", pass, att);
-    for (int i = 0; i < t->n_over; i++) {
-        if (strcmp(t->over[i].name, name))
-            continue;
-        if (t->over[i].has_value)
-            tol.value = t->over[i].tol.value;
-        if (t->over[i].has_fraction)
-            tol.fraction = t->over[i].tol.fraction;
-    }
-    return tol;
-}
-
-typedef struct ini_ctx {
-    rs_tol_table *t;
-    char why[256]; /* first error, without the PATH:LINE prefix */
-} ini_ctx;
-
-static int tol_ini_handler(void *user, const char *section, const char *name, const char *value)
-{
-    ini_ctx *c = user;
-    if (c->why[0])
-        return 0; /* report the first error only */
-    if (!section[0]) {
-        snprintf(c->why, sizeof(c->why), "%s=%s: key outside a section, want [KIND] or [PASS.ATTACHMENT]",
-                 name, value);
-        return 0;
-    }
-    rs_tol_kind kind;
-    int is_kind = 0, k;
-    for (k = 0; k < RS_KIND_COUNT; k++)
-        if (!strcmp(section, kind_names[k]))
-            break;
-    if (k < RS_KIND_COUNT) {
-        is_kind = 1;
-        kind = (rs_tol_kind)k;
-    } else {
-        const char *dot = strchr(section, '.');
-        if (!dot || dot == section || !dot[1] || strlen(section) >= sizeof(c->t->over[0].name)) {
-            snprintf(c->why, sizeof(c->why),
-                     "[%s]: unknown section, want a kind (position normal depth ao color flux "
-                     "albedo lightpos emissive) or PASS.ATTACHMENT",
-                     section);
-            return 0;
-        }
-        kind = rs_tol_kind_of(dot + 1);
-    }
-    const char *want_key = kind == RS_KIND_POSITION ? "rel" : kind == RS_KIND_NORMAL ? "degrees" : "abs";
-    int is_fraction = !strcmp(name, "fraction");
-    if (!is_fraction && strcmp(name, want_key)) {
-        snprintf(c->why, sizeof(c->why), "[%s] %s=%s: unknown key, want %s or fraction", section, name, value,
-                 want_key);
-        return 0;
-    }
-    double v;
-    if (rs_parse_double(value, &v) || v < 0 || (is_fraction && v > 1)) {
-        snprintf(c->why, sizeof(c->why), "[%s] %s=%s: bad value, want a number %s", section, name, value,
-                 is_fraction ? "in 0..1" : ">= 0");
-        return 0;
-    }
-    if (is_kind) {
-        if (is_fraction)
-            c->t->kind[kind].fraction = v;
-        else
-            c->t->kind[kind].value = v;
-        return 1;
-    }
-    int i;
-    for (i = 0; i < c->t->n_over; i++)
-        if (!strcmp(c->t->over[i].name, section))
-            break;
-    if (i == c->t->n_over) {
-        if (i == RS_TOL_MAX_OVERRIDES) {
-            snprintf(c->why, sizeof(c->why), "[%s]: too many sections, want at most %d", section,
-                     RS_TOL_MAX_OVERRIDES);
-            return 0;
-        }
-        c->t->n_over++;
-        memset(&c->t->over[i], 0, sizeof(c->t->over[i]));
-        snprintf(c->t->over[i].name, sizeof(c->t->over[i].name), "%s", section);
-    }
-    if (is_fraction) {
-        c->t->over[i].tol.fraction = v;
-        c->t->over[i].has_fraction = 1;
-    } else {
-        c->t->over[i].tol.value = v;
-        c->t->over[i].has_value = 1;
-    }
-    return 1;
-}
-
-int rs_tol_load_ini(rs_tol_table *t, const char *path)
-{
-    size_t len;
-    char *text = rs_read_file(path, &len); /* prints the error */
-    if (!text)
-        return RS_ERR;
-    ini_ctx c = {.t = t};
-    int line = ini_parse_string(text, tol_ini_handler, &c);
-    free(text);
-    if (line == 0 && !c.why[0])
-        return RS_OK;
-    if (c.why[0])
-        rs_error("%s:%d: %s", path, line, c.why);
-    else
-        rs_error("%s:%d: cannot parse line, want 'key = value' or [section]", path, line);
-    return RS_ERR;
-}
-
-/* ------------------------------------------------------------------ metrics */
-
-double rs_position_extent(const rs_layer *l)
-{
-    if (l->channels < 4)
-        return 1.0;
-    double lo[3] = {DBL_MAX, DBL_MAX, DBL_MAX}, hi[3] = {-DBL_MAX, -DBL_MAX, -DBL_MAX};
-    long n = 0;
-    for (long i = 0; i < (long)l->w * l->h; i++) {
-        const float *p = l->data + i * 4;
-        if (!(p[3] > 0.5f))
-            continue;
-        n++;
-        for (int c = 0; c < 3; c++) {
-            lo[c] = fmin(lo[c], p[c]);
-            hi[c] = fmax(hi[c], p[c]);
-        }
-    }
-    if (!n)
-        return 1.0;
-    double d = sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                    (hi[2] - lo[2]) * (hi[2] - lo[2]));
-    return d > 0 ? d : 1.0;
-}
-
-/* Angle between a.xyz and b.xyz in degrees; atan2 of |a x b| and a . b
- * stays accurate for tiny angles (acos of a rounded cosine does not). */
-static double angle_deg(const float *a, const float *b)
-{
-    double ax = a[0], ay = a[1], az = a[2], bx = b[0], by = b[1], bz = b[2];
-    double la = sqrt(ax * ax + ay * ay + az * az), lb = sqrt(bx * bx + by * by + bz * bz);
-    if (la == 0 && lb == 0)
-        return 0;
-    if (la == 0 || lb == 0)
-        return 180;
-    double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;
-    return atan2(sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz) * (180.0 / M_PI);
-}
-
-void rs_diff_layers(const rs_layer *a, const rs_layer *b, rs_tol_kind kind, rs_tol tol, double extent,
-                    rs_metrics *m, float *err)
-{
-    assert(a->w == b->w && a->h == b->h && a->channels == b->channels);
-    memset(m, 0, sizeof(*m));
-    const int nc = a->channels;
-    const long npix = (long)a->w * a->h;
-    m->n_pix = npix;
-    m->channels = nc;
-    if (kind == RS_KIND_POSITION)
-        m->extent = extent > 0 ? extent : rs_position_extent(a);
-    double sum2 = 0, peak = 0;
-    long worst = -1;
-    int identical = 1;
-    for (long i = 0; i < npix; i++) {
-        const float *pa = a->data + i * nc, *pb = b->data + i * nc;
-        double e = 0;
-        for (int c = 0; c < nc; c++) {
-            if (memcmp(&pa[c], &pb[c], sizeof(float)))
-                identical = 0;
-            double d = fabs((double)pa[c] - (double)pb[c]);
-            if (isnan(d))
-                d = INFINITY;
-            sum2 += d * d;
-            if (d > m->max_abs)
-                m->max_abs = d;
-            if (fabs(pa[c]) > peak)
-                peak = fabs(pa[c]);
-            if (kind != RS_KIND_POSITION && kind != RS_KIND_NORMAL && d > e)
-                e = d;
-        }
-        if (kind == RS_KIND_POSITION && nc >= 3) {
-            double dx = pa[0] - pb[0], dy = pa[1] - pb[1], dz = pa[2] - pb[2];
-            e = sqrt(dx * dx + dy * dy + dz * dz) / m->extent;
-            if (nc >= 4 && (pa[3] > 0.5f) != (pb[3] > 0.5f))
-                e = INFINITY; /* coverage differs */
-            if (isnan(e))
-                e = INFINITY;
-        } else if (kind == RS_KIND_NORMAL && nc >= 3) {
-            e = angle_deg(pa, pb);
-            if (isnan(e))
-                e = INFINITY;
-        }
-        if (e > tol.value)
-            m->n_fail++;
-        if (worst < 0 || e > m->max_err) {
-            worst = i;
-            m->max_err = e;
-        }
-        if (err) {
-            double v = tol.value > 0 ? e / tol.value : (e > 0 ? 1e30 : 0);
-            err[i] = (float)fmin(v, 1e30);
-        }
-    }
-    if (worst < 0)
-        worst = 0;
-    m->identical = identical;
-    m->rmse = npix ? sqrt(sum2 / ((double)npix * nc)) : 0;
-    m->peak = peak > 0 ? peak : 1.0;
-    m->psnr = m->rmse > 0 ? 20.0 * log10(m->peak / m->rmse) : INFINITY;
-    m->fail_frac = npix ? (double)m->n_fail / (double)npix : 0;
-    m->within = m->fail_frac <= tol.fraction;
-    if (npix) {
-        m->worst_x = (int)(worst % a->w);
-        m->worst_y = (int)(worst / a->w);
-        for (int c = 0; c < nc && c < 4; c++) {
-            m->worst_a[c] = a->data[worst * nc + c];
-            m->worst_b[c] = b->data[worst * nc + c];
-        }
-    }
-}
-
-void rs_diff_heat_rgb(const float *err, int w, int h, uint8_t *out)
-{
-    for (long i = 0; i < (long)w * h; i++) {
-        double v = err[i];
-        uint8_t *o = out + i * 3;
-        if (!(v > 0)) {
-            o[0] = o[1] = o[2] = 0;
-        } else if (v <= 1) {
-            /* within tolerance: dark to bright blue */
-            double t = sqrt(v);
-            o[0] = (uint8_t)(10 + 30 * t);
-            o[1] = (uint8_t)(20 + 110 * t);
-            o[2] = (uint8_t)(60 + 195 * t);
-        } else if (v <= 100) {
-            /* over: red (just over) to yellow (100x) */
-            double t = log10(v) / 2.0;
-            o[0] = 255;
-            o[1] = (uint8_t)(40 + 215 * t);
-            o[2] = (uint8_t)(20 * (1 - t));
-        } else {
-            o[0] = o[1] = o[2] = 255;
-        }
-    }
-}
 
 /* ------------------------------------------------------------------ runs */
 
@@ -381,20 +68,48 @@ static int cmp_str(const void *a, const void *b)
     return strcmp((const char *)a, (const char *)b);
 }
 
-/* Pass names of both runs: the pipeline passes present in either, then other
- * *.exr files, sorted. */
-static int collect_passes(const char *dir_a, const char *dir_b, char names[][32], int cap)
+/* Adds NAME to NAMES (cap CAP) unless it is there already. */
+static void add_name(char names[][32], int *n, int cap, const char *name)
 {
-    int n = 0;
-    for (size_t i = 0; i < RS_COUNT(pipeline); i++) {
+    if (*n < cap && strlen(name) < 32 && !name_in(names, *n, name))
+        snprintf(names[(*n)++], 32, "%s", name);
+}
+
+/* Appends the pass names of DIR/run.json ("passes": [{"name": ...}], the
+ * order the run executed them) whose PASS.exr exists in DIR_A or DIR_B. A
+ * folder without run.json adds nothing. */
+static void add_run_passes(const char *dir, const char *dir_a, const char *dir_b, char names[][32], int *n,
+                           int cap)
+{
+    char *p = rs_path_join(dir, "run.json");
+    char *text = rs_read_file_quiet(p, NULL);
+    free(p);
+    cJSON *j = text ? cJSON_Parse(text) : NULL;
+    free(text);
+    const cJSON *passes = cJSON_GetObjectItemCaseSensitive(j, "passes"), *e;
+    cJSON_ArrayForEach(e, passes)
+    {
+        const cJSON *nm = cJSON_GetObjectItemCaseSensitive(e, "name");
+        if (!cJSON_IsString(nm) || strlen(nm->valuestring) >= 32)
+            continue;
         char file[64];
-        snprintf(file, sizeof(file), "%s.exr", pipeline[i]);
+        snprintf(file, sizeof(file), "%s.exr", nm->valuestring);
         char *pa = rs_path_join(dir_a, file), *pb = rs_path_join(dir_b, file);
         if (rs_file_exists(pa) || rs_file_exists(pb))
-            snprintf(names[n++], 32, "%s", pipeline[i]);
+            add_name(names, n, cap, nm->valuestring);
         free(pa);
         free(pb);
     }
+    cJSON_Delete(j);
+}
+
+/* Pass names of both runs: the runs' own passes in order, then other *.exr
+ * files, sorted. */
+static int collect_passes(const char *dir_a, const char *dir_b, char names[][32], int cap)
+{
+    int n = 0;
+    add_run_passes(dir_a, dir_a, dir_b, names, &n, cap);
+    add_run_passes(dir_b, dir_a, dir_b, names, &n, cap);
     int first_extra = n;
     const char *dirs[2] = {dir_a, dir_b};
     for (int d = 0; d < 2; d++) {
@@ -409,8 +124,7 @@ static int collect_passes(const char *dir_a, const char *dir_b, char names[][32]
             char nm[32];
             memcpy(nm, e->d_name, l - 4);
             nm[l - 4] = 0;
-            if (!name_in(names, n, nm))
-                snprintf(names[n++], 32, "%s", nm);
+            add_name(names, &n, cap, nm);
         }
         closedir(dh);
     }
@@ -474,114 +188,6 @@ static void run_info(const char *dir, char *out, size_t cap)
 }
 
 /* ------------------------------------------------------------------ output */
-
-static void fmt_sci(char *buf, size_t cap, double v)
-{
-    if (isinf(v))
-        snprintf(buf, cap, "inf");
-    else
-        snprintf(buf, cap, "%.3g", v);
-}
-
-typedef struct chan_label {
-    char s[4];
-} chan_label;
-
-static chan_label chan_name(int channels, rs_tol_kind kind, int c)
-{
-    chan_label n = {"?"};
-    if (channels == 1)
-        snprintf(n.s, sizeof(n.s), "%s", kind == RS_KIND_DEPTH ? "Z" : "Y");
-    else if (c < 4)
-        snprintf(n.s, sizeof(n.s), "%c", "RGBA"[c]);
-    return n;
-}
-
-static const char *status_word(const rs_diff_row *r, int same)
-{
-    if (r->status == RS_ROW_WITHIN)
-        return "PASS";
-    return same && r->status == RS_ROW_OVER ? "FAIL(nondeterministic)" : "FAIL";
-}
-
-void rs_diff_print_table(FILE *f, const rs_diff_result *r)
-{
-    fprintf(f, "%-9s %-9s %10s %10s %8s %7s %-10s %-26s %s\n", "pass", "attach", "max abs", "rmse", "psnr",
-            "fail%", "worst x,y", "worst ch: A / B", "result");
-    for (int i = 0; i < r->n_rows; i++) {
-        const rs_diff_row *row = &r->rows[i];
-        if (row->status == RS_ROW_MISSING || row->status == RS_ROW_MISMATCH) {
-            fprintf(f, "%-9s %-9s %s  FAIL\n", row->pass, row->att[0] ? row->att : "-", row->note);
-            continue;
-        }
-        const rs_metrics *m = &row->m;
-        char ma[32], rm[32], ps[32], worst[32];
-        fmt_sci(ma, sizeof(ma), m->max_abs);
-        fmt_sci(rm, sizeof(rm), m->rmse);
-        if (m->identical)
-            snprintf(ps, sizeof(ps), "inf");
-        else
-            snprintf(ps, sizeof(ps), "%.1f", m->psnr);
-        snprintf(worst, sizeof(worst), "%d,%d", m->worst_x, m->worst_y);
-        /* the channel that differs most at the worst pixel, both values */
-        int wc = 0;
-        for (int c = 1; c < m->channels && c < 4; c++)
-            if (fabsf(m->worst_a[c] - m->worst_b[c]) > fabsf(m->worst_a[wc] - m->worst_b[wc]))
-                wc = c;
-        const chan_label cn = chan_name(m->channels, row->kind, wc);
-        char vals[64];
-        snprintf(vals, sizeof(vals), "%s: %.6g / %.6g", cn.s, m->worst_a[wc], m->worst_b[wc]);
-        fprintf(f, "%-9s %-9s %10s %10s %8s %7.3f %-10s %-26s %s\n", row->pass, row->att, ma, rm, ps,
-                100.0 * m->fail_frac, worst, vals, status_word(row, r->same));
-    }
-}
-
-static cJSON *num_or_null(double v)
-{
-    return isfinite(v) ? cJSON_CreateNumber(v) : cJSON_CreateNull();
-}
-
-cJSON *rs_diff_row_json(const rs_diff_row *row, int same)
-{
-    static const char *const st[] = {"within", "over", "missing", "mismatch"};
-    cJSON *o = cJSON_CreateObject();
-    cJSON_AddStringToObject(o, "pass", row->pass);
-    cJSON_AddStringToObject(o, "attachment", row->att);
-    cJSON_AddStringToObject(o, "kind", rs_tol_kind_name(row->kind));
-    cJSON_AddStringToObject(o, "status", st[row->status]);
-    cJSON_AddBoolToObject(o, "pass_ok", row->status == RS_ROW_WITHIN);
-    if (row->note[0])
-        cJSON_AddStringToObject(o, "note", row->note);
-    if (!same) {
-        cJSON *t = cJSON_AddObjectToObject(o, "tolerance");
-        cJSON_AddStringToObject(t, "unit", rs_tol_unit(row->kind));
-        cJSON_AddNumberToObject(t, "value", row->tol.value);
-        cJSON_AddNumberToObject(t, "fraction", row->tol.fraction);
-    }
-    if (row->status == RS_ROW_WITHIN || row->status == RS_ROW_OVER) {
-        const rs_metrics *m = &row->m;
-        cJSON_AddNumberToObject(o, "pixels", (double)m->n_pix);
-        cJSON_AddItemToObject(o, "max_abs", num_or_null(m->max_abs));
-        cJSON_AddItemToObject(o, "rmse", num_or_null(m->rmse));
-        cJSON_AddItemToObject(o, "psnr", m->identical ? cJSON_CreateNull() : num_or_null(m->psnr));
-        cJSON_AddNumberToObject(o, "psnr_peak", m->peak);
-        cJSON_AddBoolToObject(o, "identical", m->identical);
-        cJSON_AddItemToObject(o, "max_error", num_or_null(m->max_err));
-        if (row->kind == RS_KIND_POSITION)
-            cJSON_AddNumberToObject(o, "extent", m->extent);
-        cJSON_AddNumberToObject(o, "failing_pixels", (double)m->n_fail);
-        cJSON_AddNumberToObject(o, "failing_fraction", m->fail_frac);
-        cJSON *w = cJSON_AddObjectToObject(o, "worst");
-        cJSON_AddNumberToObject(w, "x", m->worst_x);
-        cJSON_AddNumberToObject(w, "y", m->worst_y);
-        cJSON *va = cJSON_AddArrayToObject(w, "a"), *vb = cJSON_AddArrayToObject(w, "b");
-        for (int c = 0; c < m->channels && c < 4; c++) {
-            cJSON_AddItemToArray(va, num_or_null(m->worst_a[c]));
-            cJSON_AddItemToArray(vb, num_or_null(m->worst_b[c]));
-        }
-    }
-    return o;
-}
 
 static int write_json(const char *path, cJSON *root)
 {
@@ -727,25 +333,6 @@ static int diff_pass(rs_diff_result *r, int *cap, const pass_img *pa, const pass
         add_row(r, cap, &row);
     }
     return RS_OK;
-}
-
-void rs_diff_summarize(rs_diff_result *r)
-{
-    r->n_within = r->n_over = 0;
-    r->first_diverging[0] = 0;
-    int best = 1 << 30;
-    for (int i = 0; i < r->n_rows; i++) {
-        if (r->rows[i].status == RS_ROW_WITHIN) {
-            r->n_within++;
-            continue;
-        }
-        r->n_over++;
-        int o = rs_pass_order(r->rows[i].pass);
-        if (o < best) {
-            best = o;
-            snprintf(r->first_diverging, sizeof(r->first_diverging), "%s", r->rows[i].pass);
-        }
-    }
 }
 
 static int write_outputs(const rs_diff_result *r, const char *dir)

@@ -1,5 +1,6 @@
-/* diffcore.h — attachment metrics and typed tolerances shared by `rsmc diff`
- * (src/diff.c), `rsmc ref` (src/ref.c) and the HTML report (src/report.c).
+/* diffcore.h — attachment metrics, typed tolerances and the result of one
+ * diff (src/diffcore.c), shared by `rsmc diff` (src/diff.c), `rsmc ref`
+ * (src/ref.c) and the report that renders a result (src/report.h).
  *
  * Images handed to these functions are rs_layer (src/image.h), compared as
  * stored: the diff works in saved (top-row-first) coordinates, so worst-pixel
@@ -21,9 +22,6 @@
 #define RSMC_DIFFCORE_H
 
 #include <stdint.h>
-#include <stdio.h>
-
-#include <cjson/cJSON.h>
 
 #include "image.h"
 
@@ -59,7 +57,7 @@ typedef struct rs_tol_table {
     } over[RS_TOL_MAX_OVERRIDES];
 } rs_tol_table;
 
-/* The default tolerances of `rsmc diff`, measured (docs/EQUIVALENCE.md; table at the top of diff.c). */
+/* The default tolerances of `rsmc diff`, measured (docs/EQUIVALENCE.md; table at the top of diffcore.c). */
 void rs_tol_defaults(rs_tol_table *t);
 /* Applies an INI file: sections are kind names ([normal], [color], ...) or
  * PASS.ATTACHMENT ([lighting.color]); keys "abs" (absolute kinds), "rel"
@@ -135,19 +133,12 @@ typedef struct rs_diff_result {
     int n_rows;
     rs_diff_row *rows;
     int n_within, n_over;
-    char first_diverging[32]; /* first pass in pipeline order with a failing row, "" if none */
+    char first_diverging[32]; /* pass of the first failing row, "" if none */
 } rs_diff_result;
 
-/* Recounts n_within / n_over and finds first_diverging. */
+/* Recounts n_within / n_over; first_diverging is the pass of the first
+ * failing row (rows are filled in pipeline order). The renderings of a
+ * result are in report.h. */
 void rs_diff_summarize(rs_diff_result *r);
-/* The compact text table (one line per row). */
-void rs_diff_print_table(FILE *f, const rs_diff_result *r);
-/* One row as a JSON object (non-finite numbers as null). */
-cJSON *rs_diff_row_json(const rs_diff_row *row, int same);
-
-/* Writes a self-contained HTML page (inline CSS, images by relative path). */
-int rs_report_write_html(const char *path, const rs_diff_result *r);
-/* Pipeline order of pass NAME (rsm 0 .. lighting 4), 100 for other names. */
-int rs_pass_order(const char *name);
 
 #endif

@@ -32,6 +32,7 @@
 #include "manifest.h"
 #include "mathx.h"
 #include "ref.h"
+#include "report.h"
 #include "util.h"
 
 /* ------------------------------------------------------------------ maths */

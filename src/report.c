@@ -1,21 +1,126 @@
-/* report.c — the self-contained HTML report of `rsmc diff` / `rsmc ref`:
- * inline CSS, no scripts, images by relative paths beside the page. */
+/* report.c — a diff result (diffcore.h) as the text table, JSON rows and the
+ * self-contained HTML page (inline CSS, no scripts, images by relative paths
+ * beside the page) of `rsmc diff` / `rsmc ref`; see report.h. Passes appear
+ * in the order of the result's rows, which is the runs' own pass order. */
+#include "report.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-#include "diffcore.h"
 #include "util.h"
 
-static const char *const order[] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
+/* ---- text and JSON ---- */
 
-int rs_pass_order(const char *name)
+static void fmt_sci(char *buf, size_t cap, double v)
 {
-    for (int i = 0; i < (int)RS_COUNT(order); i++)
-        if (!strcmp(order[i], name))
-            return i;
-    return 100;
+    if (isinf(v))
+        snprintf(buf, cap, "inf");
+    else
+        snprintf(buf, cap, "%.3g", v);
 }
+
+typedef struct chan_label {
+    char s[4];
+} chan_label;
+
+static chan_label chan_name(int channels, rs_tol_kind kind, int c)
+{
+    chan_label n = {"?"};
+    if (channels == 1)
+        snprintf(n.s, sizeof(n.s), "%s", kind == RS_KIND_DEPTH ? "Z" : "Y");
+    else if (c < 4)
+        snprintf(n.s, sizeof(n.s), "%c", "RGBA"[c]);
+    return n;
+}
+
+static const char *status_word(const rs_diff_row *r, int same)
+{
+    if (r->status == RS_ROW_WITHIN)
+        return "PASS";
+    return same && r->status == RS_ROW_OVER ? "FAIL(nondeterministic)" : "FAIL";
+}
+
+void rs_diff_print_table(FILE *f, const rs_diff_result *r)
+{
+    fprintf(f, "%-9s %-9s %10s %10s %8s %7s %-10s %-26s %s\n", "pass", "attach", "max abs", "rmse", "psnr",
+            "fail%", "worst x,y", "worst ch: A / B", "result");
+    for (int i = 0; i < r->n_rows; i++) {
+        const rs_diff_row *row = &r->rows[i];
+        if (row->status == RS_ROW_MISSING || row->status == RS_ROW_MISMATCH) {
+            fprintf(f, "%-9s %-9s %s  FAIL\n", row->pass, row->att[0] ? row->att : "-", row->note);
+            continue;
+        }
+        const rs_metrics *m = &row->m;
+        char ma[32], rm[32], ps[32], worst[32];
+        fmt_sci(ma, sizeof(ma), m->max_abs);
+        fmt_sci(rm, sizeof(rm), m->rmse);
+        if (m->identical)
+            snprintf(ps, sizeof(ps), "inf");
+        else
+            snprintf(ps, sizeof(ps), "%.1f", m->psnr);
+        snprintf(worst, sizeof(worst), "%d,%d", m->worst_x, m->worst_y);
+        /* the channel that differs most at the worst pixel, both values */
+        int wc = 0;
+        for (int c = 1; c < m->channels && c < 4; c++)
+            if (fabsf(m->worst_a[c] - m->worst_b[c]) > fabsf(m->worst_a[wc] - m->worst_b[wc]))
+                wc = c;
+        const chan_label cn = chan_name(m->channels, row->kind, wc);
+        char vals[64];
+        snprintf(vals, sizeof(vals), "%s: %.6g / %.6g", cn.s, m->worst_a[wc], m->worst_b[wc]);
+        fprintf(f, "%-9s %-9s %10s %10s %8s %7.3f %-10s %-26s %s\n", row->pass, row->att, ma, rm, ps,
+                100.0 * m->fail_frac, worst, vals, status_word(row, r->same));
+    }
+}
+
+static cJSON *num_or_null(double v)
+{
+    return isfinite(v) ? cJSON_CreateNumber(v) : cJSON_CreateNull();
+}
+
+cJSON *rs_diff_row_json(const rs_diff_row *row, int same)
+{
+    static const char *const st[] = {"within", "over", "missing", "mismatch"};
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "pass", row->pass);
+    cJSON_AddStringToObject(o, "attachment", row->att);
+    cJSON_AddStringToObject(o, "kind", rs_tol_kind_name(row->kind));
+    cJSON_AddStringToObject(o, "status", st[row->status]);
+    cJSON_AddBoolToObject(o, "pass_ok", row->status == RS_ROW_WITHIN);
+    if (row->note[0])
+        cJSON_AddStringToObject(o, "note", row->note);
+    if (!same) {
+        cJSON *t = cJSON_AddObjectToObject(o, "tolerance");
+        cJSON_AddStringToObject(t, "unit", rs_tol_unit(row->kind));
+        cJSON_AddNumberToObject(t, "value", row->tol.value);
+        cJSON_AddNumberToObject(t, "fraction", row->tol.fraction);
+    }
+    if (row->status == RS_ROW_WITHIN || row->status == RS_ROW_OVER) {
+        const rs_metrics *m = &row->m;
+        cJSON_AddNumberToObject(o, "pixels", (double)m->n_pix);
+        cJSON_AddItemToObject(o, "max_abs", num_or_null(m->max_abs));
+        cJSON_AddItemToObject(o, "rmse", num_or_null(m->rmse));
+        cJSON_AddItemToObject(o, "psnr", m->identical ? cJSON_CreateNull() : num_or_null(m->psnr));
+        cJSON_AddNumberToObject(o, "psnr_peak", m->peak);
+        cJSON_AddBoolToObject(o, "identical", m->identical);
+        cJSON_AddItemToObject(o, "max_error", num_or_null(m->max_err));
+        if (row->kind == RS_KIND_POSITION)
+            cJSON_AddNumberToObject(o, "extent", m->extent);
+        cJSON_AddNumberToObject(o, "failing_pixels", (double)m->n_fail);
+        cJSON_AddNumberToObject(o, "failing_fraction", m->fail_frac);
+        cJSON *w = cJSON_AddObjectToObject(o, "worst");
+        cJSON_AddNumberToObject(w, "x", m->worst_x);
+        cJSON_AddNumberToObject(w, "y", m->worst_y);
+        cJSON *va = cJSON_AddArrayToObject(w, "a"), *vb = cJSON_AddArrayToObject(w, "b");
+        for (int c = 0; c < m->channels && c < 4; c++) {
+            cJSON_AddItemToArray(va, num_or_null(m->worst_a[c]));
+            cJSON_AddItemToArray(vb, num_or_null(m->worst_b[c]));
+        }
+    }
+    return o;
+}
+
+/* ---- HTML ---- */
 
 static void esc(rs_buf *b, const char *s)
 {
@@ -148,6 +253,44 @@ static void metrics_table(rs_buf *b, const rs_diff_result *r, const char *pass)
     rs_buf_puts(b, "</table>\n");
 }
 
+/* Whether row I is the first of its pass. */
+static int first_row_of_pass(const rs_diff_result *r, int i)
+{
+    for (int j = 0; j < i; j++)
+        if (!strcmp(r->rows[j].pass, r->rows[i].pass))
+            return 0;
+    return 1;
+}
+
+/* A pass's heading, its metrics table and its A / B / heatmap figures. */
+static void pass_section(rs_buf *b, const rs_diff_result *r, const char *pass)
+{
+    int pass_bad = 0;
+    for (int j = 0; j < r->n_rows; j++)
+        if (!strcmp(r->rows[j].pass, pass) && r->rows[j].status != RS_ROW_WITHIN)
+            pass_bad = 1;
+    rs_buf_puts(b, "<h2>");
+    esc(b, pass);
+    rs_buf_printf(b, " <span class=\"%s\">%s</span></h2>\n", pass_bad ? "fail" : "pass",
+                  pass_bad ? "FAIL" : "PASS");
+    metrics_table(b, r, pass);
+    for (int j = 0; j < r->n_rows; j++) {
+        const rs_diff_row *a = &r->rows[j];
+        if (strcmp(a->pass, pass) || !a->att[0])
+            continue;
+        char cap[256];
+        rs_buf_puts(b, "<div class=\"row\">");
+        snprintf(cap, sizeof(cap), "%s.%s %s", a->pass, a->att, r->label_a);
+        figure(b, a->img_a, cap);
+        snprintf(cap, sizeof(cap), "%s.%s %s", a->pass, a->att, r->label_b);
+        figure(b, a->img_b, cap);
+        snprintf(cap, sizeof(cap), "%s.%s error / tolerance (%s)", a->pass, a->att,
+                 a->status == RS_ROW_WITHIN ? "PASS" : "FAIL");
+        figure(b, a->heat, cap);
+        rs_buf_puts(b, "</div>\n");
+    }
+}
+
 int rs_report_write_html(const char *path, const rs_diff_result *r)
 {
     rs_buf b = {0};
@@ -184,46 +327,10 @@ int rs_report_write_html(const char *path, const rs_diff_result *r)
                     "red..yellow = 1x..100x over, white = beyond. PSNR peak = max |A| (1 if A is all "
                     "zero). Coordinates: x right, y down from the top row.</div>\n");
 
-    /* passes in pipeline order, then the others in the order met */
-    char seen[64][32];
-    int n_seen = 0;
-    for (int pass_o = 0; pass_o <= 100; pass_o++) {
-        for (int i = 0; i < r->n_rows; i++) {
-            const rs_diff_row *row = &r->rows[i];
-            if (rs_pass_order(row->pass) != pass_o)
-                continue;
-            int dup = 0;
-            for (int s = 0; s < n_seen; s++)
-                dup |= !strcmp(seen[s], row->pass);
-            if (dup || n_seen == 64)
-                continue;
-            snprintf(seen[n_seen++], 32, "%s", row->pass);
-            int pass_bad = 0;
-            for (int j = 0; j < r->n_rows; j++)
-                if (!strcmp(r->rows[j].pass, row->pass) && r->rows[j].status != RS_ROW_WITHIN)
-                    pass_bad = 1;
-            rs_buf_puts(&b, "<h2>");
-            esc(&b, row->pass);
-            rs_buf_printf(&b, " <span class=\"%s\">%s</span></h2>\n", pass_bad ? "fail" : "pass",
-                          pass_bad ? "FAIL" : "PASS");
-            metrics_table(&b, r, row->pass);
-            for (int j = 0; j < r->n_rows; j++) {
-                const rs_diff_row *a = &r->rows[j];
-                if (strcmp(a->pass, row->pass) || !a->att[0])
-                    continue;
-                char cap[256];
-                rs_buf_puts(&b, "<div class=\"row\">");
-                snprintf(cap, sizeof(cap), "%s.%s %s", a->pass, a->att, r->label_a);
-                figure(&b, a->img_a, cap);
-                snprintf(cap, sizeof(cap), "%s.%s %s", a->pass, a->att, r->label_b);
-                figure(&b, a->img_b, cap);
-                snprintf(cap, sizeof(cap), "%s.%s error / tolerance (%s)", a->pass, a->att,
-                         a->status == RS_ROW_WITHIN ? "PASS" : "FAIL");
-                figure(&b, a->heat, cap);
-                rs_buf_puts(&b, "</div>\n");
-            }
-        }
-    }
+    /* one section per pass, in the order the rows meet them */
+    for (int i = 0; i < r->n_rows; i++)
+        if (first_row_of_pass(r, i))
+            pass_section(&b, r, r->rows[i].pass);
     rs_buf_puts(&b, "</body></html>\n");
     int rc = rs_write_file_atomic(path, b.data, b.len);
     rs_buf_free(&b);

@@ -355,6 +355,66 @@ static void diff_command(void **state)
     free(out);
 }
 
+/* A one-layer pass image NAME.exr with attachment ATT, all VALUE. */
+static void write_pass(const char *run, const char *pass, const char *att, float value)
+{
+    char file[64];
+    snprintf(file, sizeof(file), "%s/%s.exr", run, pass);
+    char *p = rs_path_join(tmpdir, file);
+    rs_layer l;
+    rs_layer_init(&l, att, 4, 3, 4, 0);
+    for (int i = 0; i < 4 * 3 * 4; i++)
+        l.data[i] = value;
+    assert_int_equal(rs_exr_write(p, &l, 1), RS_OK);
+    rs_layer_free(&l);
+    free(p);
+}
+
+/* A run whose run.json lists a pass the five of SPEC do not have (tonemap
+ * writing display, after lighting) plus a pass image run.json does not list
+ * (aaa_debug): tonemap is compared in the run's order, before the unlisted
+ * image, although "aaa_debug" sorts first; the first diverging pass follows. */
+static void make_tonemap_run(const char *name, float display, float debug)
+{
+    make_run(name, 8, 6, 0, 0);
+    write_pass(name, "tonemap", "display", display);
+    write_pass(name, "aaa_debug", "color", debug);
+    char rel[64];
+    snprintf(rel, sizeof(rel), "%s/run.json", name);
+    char *p = write_tmp(rel, "{\"backend\": \"gl\", \"passes\": [{\"name\": \"gbuffer\"}, "
+                             "{\"name\": \"lighting\"}, {\"name\": \"tonemap\"}]}\n");
+    free(p);
+}
+
+static void diff_follows_run_pass_order(void **state)
+{
+    (void)state;
+    make_tonemap_run("t1", 0.5f, 0.0f);
+    make_tonemap_run("t2", 0.9f, 1.0f); /* tonemap and aaa_debug differ */
+    char *out = rs_path_join(tmpdir, "tout");
+    assert_int_equal(run_diff("t1", "t2", "-o", out), 1);
+    char *jp = rs_path_join(out, "diff.json");
+    char *json = rs_read_file(jp, NULL);
+    assert_non_null(json);
+    assert_non_null(strstr(json, "\"first_diverging_pass\":\t\"tonemap\""));
+    const char *tm = strstr(json, "\"attachment\":\t\"display\"");
+    const char *li = strstr(json, "\"pass\":\t\"lighting\"");
+    const char *dbg = strstr(json, "\"pass\":\t\"aaa_debug\"");
+    assert_true(li && tm && dbg && li < tm && tm < dbg);
+    char *hp = rs_path_join(out, "report.html");
+    char *html = rs_read_file(hp, NULL);
+    assert_non_null(html);
+    const char *h_li = strstr(html, "<h2>lighting"), *h_tm = strstr(html, "<h2>tonemap");
+    const char *h_dbg = strstr(html, "<h2>aaa_debug");
+    assert_true(h_li && h_tm && h_dbg && h_li < h_tm && h_tm < h_dbg);
+    assert_non_null(strstr(html, "First diverging pass: <b>tonemap</b>"));
+    free(html);
+    free(hp);
+    free(json);
+    free(jp);
+    free(out);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -364,6 +424,7 @@ int main(void)
         cmocka_unit_test(position_relative_to_extent),
         cmocka_unit_test_setup_teardown(tolerance_ini, setup_tmp, teardown_tmp),
         cmocka_unit_test_setup_teardown(diff_command, setup_tmp, teardown_tmp),
+        cmocka_unit_test_setup_teardown(diff_follows_run_pass_order, setup_tmp, teardown_tmp),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
