@@ -27,7 +27,7 @@ TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 FUZZ_SRC := $(sort $(wildcard tests/fuzz/fuzz_*.c))
 
-.PHONY: all deps demo test asan bench fuzz fuzz-run test-asan-run format-check clean tests
+.PHONY: all deps demo test asan bench fuzz fuzz-run test-asan-run format-check check-layers clean tests
 all: deps $(BUILD)/rsmc
 
 deps:
@@ -94,6 +94,10 @@ $(BUILD)/fuzz/%: tests/fuzz/%.c $(BUILD)/librsmc.a
 
 fuzz-run: $(FUZZ_BIN)
 	@BUILD=$(BUILD) FUZZ_SECONDS=$(FUZZ_SECONDS) bash scripts/fuzz.sh
+
+# the include layers of docs/DESIGN.md; `make test` runs it as tests/cli/layers.sh
+check-layers:
+	@bash scripts/check_layers.sh
 
 format-check:
 	clang-format --dry-run --Werror $(wildcard src/*.[ch] gen/*.[ch] runtime/*.[ch] tests/*.c)
