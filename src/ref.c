@@ -9,17 +9,22 @@
  *
  *   rsmc ref RUN [-o DIR] [--full | --samples N] [--seed S] [--tolerances FILE.ini]
  *
- * Reads RUN/run.json ("shaders", "scene"), the manifest (baked parameters and
- * sets) and RUN's own rsm/gbuffer/ssao/blur/lighting EXRs; recomputes ssao
- * from the G-buffer, blur from RUN's ssao and lighting from RUN's blur,
- * G-buffer and RSM (so errors do not compound), and compares each with
- * RUN's GPU output by diff's metrics. Every pixel when w*h <= 256*256 or
- * --full, else N pixels (default 4096) drawn with seed S (default 1).
- * Last line "ref: ssao PASS|FAIL (max abs X) blur ... lighting ...".
- * -o DIR (staged): ssao.exr blur.exr lighting.exr (the CPU values; sampled
+ * Reads RUN/run.json ("shaders", "scene"), the manifest (baked parameters,
+ * sets and the pass list) and RUN's own EXRs; recomputes each pass of the
+ * manifest that has a CPU implementation (the pass table below) from the
+ * run's outputs its manifest inputs name: ssao from the G-buffer, blur from
+ * RUN's ssao and lighting from RUN's blur, G-buffer and RSM (so errors do not
+ * compound), and compares each with RUN's GPU output by diff's metrics. The
+ * other passes are listed as having no CPU implementation. Every pixel when
+ * w*h <= 256*256 or --full, else N pixels (default 4096) drawn with seed S
+ * (default 1). Last line "ref: ssao PASS|FAIL (max abs X) blur ... lighting
+ * ...", one entry per recomputed pass in pipeline order.
+ * -o DIR (staged): PASS.exr per recomputed pass (the CPU values; sampled
  * mode: sampled pixels only, others 0), img/ previews, heat/ maps (full
  * mode), ref.json and report.html. Exit 0 / 1 / 2 as diff. */
+#include <assert.h>
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -320,22 +325,136 @@ void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const
  * same inputs, 0.002 (4x) and no failing pixel; colour 0.02 absolute (10x,
  * and half rounding up to values of 32) with 0.1 % allowed (shadow-lookup
  * flips at z_r - bias == depth). --tolerances overrides, sections [ao]
- * [color] [ssao.ao] [blur.ao] [lighting.color]. */
+ * [color] [ssao.ao] [blur.ao] [lighting.color]. The per-pass defaults (blur's)
+ * are in the pass table below. */
+
+/* ------------------------------------------------------------ pass table */
+
+/* What the CPU passes see: the run's layers, the recomputed uniforms, and the
+ * extent of blur's ao input (ssao.scale makes it smaller than the screen). */
+typedef struct ref_ctx {
+    rs_ref_inputs in;
+    rs_frame_ubo f;
+    const rs_variant *v;
+    const rs_bake *b;
+    int ao_w, ao_h, ao_div;
+} ref_ctx;
+
+/* One output value of a CPU pass at pixel (x, y) of its own extent, which is
+ * the screen divided by DIV. */
+typedef void (*ref_pixel_fn)(const ref_ctx *c, int div, int x, int y, float *out);
+
+static void ssao_px(const ref_ctx *c, int div, int x, int y, float *out)
+{
+    out[0] = ssao_pixel_div(&c->in, &c->f, c->v, c->b, x, y, div);
+}
+
+static void blur_px(const ref_ctx *c, int div, int x, int y, float *out)
+{
+    out[0] = blur_pixel_div(c->in.ssao, c->ao_w, c->ao_h, c->in.g_depth, c->in.w, c->v->blur_size, x, y,
+                            c->ao_div);
+}
+
+static void lighting_px(const ref_ctx *c, int div, int x, int y, float *out)
+{
+    rs_ref_lighting_pixel(&c->in, &c->f, c->v, c->b, x, y, out);
+}
+
+/* SSAO needs its baked kernel and noise: a manifest without them cannot be
+ * recomputed (NULL: fine). */
+static const char *ssao_check(const rt_manifest *m)
+{
+    const rs_bake *b = &m->sets;
+    if (b->kernel_n < 1 || b->noise_m < 1 || !b->kernel || !b->noise)
+        return "ssao kernel/noise: missing baked sets";
+    return NULL;
+}
+
+/* The passes with a CPU implementation, by manifest pass name. This is the
+ * one place outside the generator that names passes: any other pass of a
+ * manifest (the scene passes, a post pass) is reported as having none.
+ *   att:      the output compared with the GPU's, CHANNELS floats a texel
+ *   samplers: the inputs it reads, by the sampler names of its template,
+ *             found in that pass's inputs in the manifest (so the producing
+ *             pass comes from the manifest, not from here)
+ *   tol:      a default tolerance of PASS.ATT when has_tol (see above) */
+typedef struct ref_impl {
+    const char *pass, *att;
+    int channels;
+    const char *const *samplers; /* NULL-terminated */
+    ref_pixel_fn pixel;
+    const char *(*check)(const rt_manifest *m);
+    int has_tol;
+    rs_tol tol;
+} ref_impl;
+
+static const ref_impl ref_impls[] = {
+    {"ssao", "ao", 1, (const char *const[]){"g_position", "g_normal", "g_depth", NULL}, ssao_px, ssao_check},
+    {"blur", "ao", 1, (const char *const[]){"ssao_ao", "g_depth", NULL}, blur_px, NULL, 1, {0.002, 0.0}},
+    {"lighting", "color", 4,
+     (const char *const[]){"g_position", "g_normal", "g_albedo", "g_lightpos", "g_emissive", "g_depth",
+                           "rsm_position", "rsm_normal", "rsm_flux", "rsm_depth", "blur_ao", NULL},
+     lighting_px, NULL},
+};
+
+/* Where each sampler a CPU pass reads lands in rs_ref_inputs, and its
+ * channel count there. */
+typedef struct ref_sampler {
+    const char *name;
+    int channels;
+    size_t field;
+} ref_sampler;
+
+#define IN_FIELD(f) offsetof(rs_ref_inputs, f)
+static const ref_sampler ref_samplers[] = {
+    {"g_position", 4, IN_FIELD(g_position)}, {"g_normal", 4, IN_FIELD(g_normal)},
+    {"g_albedo", 4, IN_FIELD(g_albedo)},     {"g_lightpos", 4, IN_FIELD(g_lightpos)},
+    {"g_emissive", 4, IN_FIELD(g_emissive)}, {"g_depth", 1, IN_FIELD(g_depth)},
+    {"rsm_position", 4, IN_FIELD(r_position)}, {"rsm_normal", 4, IN_FIELD(r_normal)},
+    {"rsm_flux", 4, IN_FIELD(r_flux)},       {"rsm_depth", 1, IN_FIELD(r_depth)},
+    {"ssao_ao", 1, IN_FIELD(ssao)},          {"blur_ao", 1, IN_FIELD(ao)},
+};
+enum { N_SAMPLERS = (int)RS_COUNT(ref_samplers), N_SIZE_KINDS = RT_SIZE_SCREEN_QUARTER + 1 };
+
+static const ref_impl *impl_named(const char *pass)
+{
+    for (size_t i = 0; i < RS_COUNT(ref_impls); i++)
+        if (!strcmp(ref_impls[i].pass, pass))
+            return &ref_impls[i];
+    return NULL;
+}
+
+static int sampler_index(const char *name)
+{
+    for (int i = 0; i < N_SAMPLERS; i++)
+        if (!strcmp(ref_samplers[i].name, name))
+            return i;
+    return -1;
+}
+
+const char *rs_ref_cpu_attachment(const char *pass)
+{
+    const ref_impl *im = impl_named(pass);
+    return im ? im->att : NULL;
+}
+
 static void ref_tol_defaults(rs_tol_table *t)
 {
     rs_tol_defaults(t);
     t->kind[RS_KIND_AO] = (rs_tol){0.005, 0.001};
     t->kind[RS_KIND_COLOR] = (rs_tol){0.02, 0.001};
-    t->n_over = 1;
-    snprintf(t->over[0].name, sizeof(t->over[0].name), "blur.ao");
-    t->over[0].tol = (rs_tol){0.002, 0.0};
-    t->over[0].has_value = t->over[0].has_fraction = 1;
+    t->n_over = 0;
+    for (size_t i = 0; i < RS_COUNT(ref_impls); i++) {
+        if (!ref_impls[i].has_tol)
+            continue;
+        int k = t->n_over++;
+        snprintf(t->over[k].name, sizeof(t->over[k].name), "%s.%s", ref_impls[i].pass, ref_impls[i].att);
+        t->over[k].tol = ref_impls[i].tol;
+        t->over[k].has_value = t->over[k].has_fraction = 1;
+    }
 }
 
-typedef struct run_pass {
-    rs_layer *layers;
-    int n;
-} run_pass;
+/* ------------------------------------------------------------ run inputs */
 
 static void flip_rows(float *dst, const float *src, int w, int h, int nc)
 {
@@ -344,49 +463,49 @@ static void flip_rows(float *dst, const float *src, int w, int h, int nc)
         memcpy(dst + (size_t)(h - 1 - y) * row, src + (size_t)y * row, row * sizeof(float));
 }
 
-/* Finds layer NAME of PASS with NC channels and size W x H (W = 0: any);
- * returns a memory-order copy (malloc'd) or NULL after an error. */
-static float *take_layer(const char *run, const char *pass, const run_pass *p, const char *name, int nc,
-                         int *w, int *h)
+/* Finds layer NAME among the N LAYERS of RUN/PASS.exr with NC channels and
+ * size W x H (W = 0: any, then set); returns a memory-order copy (malloc'd)
+ * or NULL after an error. */
+static float *take_layer(const char *run, const char *pass, const rs_layer *layers, int n, const char *name,
+                         int nc, int *w, int *h)
 {
-    for (int i = 0; i < p->n; i++) {
-        const rs_layer *l = &p->layers[i];
-        if (strcmp(l->name, name))
-            continue;
-        if (l->channels != nc) {
-            rs_error("%s/%s.exr: %s: %d channels, want %d", run, pass, name, l->channels, nc);
-            return NULL;
-        }
-        if (*w && (l->w != *w || l->h != *h)) {
-            rs_error("%s/%s.exr: %s: size %dx%d, want %dx%d", run, pass, name, l->w, l->h, *w, *h);
-            return NULL;
-        }
-        *w = l->w;
-        *h = l->h;
-        float *d = rs_malloc(sizeof(float) * (size_t)l->w * l->h * nc);
-        flip_rows(d, l->data, l->w, l->h, nc);
-        return d;
+    int i = rs_layer_find(layers, n, name);
+    if (i < 0) {
+        rs_error("%s/%s.exr: attachment %s missing", run, pass, name);
+        return NULL;
     }
-    rs_error("%s/%s.exr: attachment %s missing", run, pass, name);
-    return NULL;
+    const rs_layer *l = &layers[i];
+    if (l->channels != nc) {
+        rs_error("%s/%s.exr: %s: %d channels, want %d", run, pass, name, l->channels, nc);
+        return NULL;
+    }
+    if (*w && (l->w != *w || l->h != *h)) {
+        rs_error("%s/%s.exr: %s: size %dx%d, want %dx%d", run, pass, name, l->w, l->h, *w, *h);
+        return NULL;
+    }
+    *w = l->w;
+    *h = l->h;
+    float *d = rs_malloc(sizeof(float) * (size_t)l->w * l->h * nc);
+    flip_rows(d, l->data, l->w, l->h, nc);
+    return d;
 }
 
-static int load_run_pass(const char *run, const char *pass, run_pass *out)
+static int load_run_pass(const char *run, const char *pass, rs_layer **layers, int *n)
 {
     char file[64];
     snprintf(file, sizeof(file), "%s.exr", pass);
     char *p = rs_path_join(run, file);
-    out->layers = NULL;
-    out->n = 0;
+    *layers = NULL;
+    *n = 0;
     int rc;
     if (!rs_file_exists(p)) {
         rs_error("%s: missing (pass %s)", p, pass);
         rc = RS_ERR;
     } else {
-        rc = rs_exr_read(p, &out->layers, &out->n);
+        rc = rs_exr_read(p, layers, n);
         if (rc != RS_OK) {
-            out->layers = NULL;
-            out->n = 0;
+            *layers = NULL;
+            *n = 0;
         }
     }
     free(p);
@@ -415,6 +534,8 @@ static uint64_t splitmix64(uint64_t *s)
     z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
     return z ^ (z >> 31);
 }
+
+/* ------------------------------------------------------------ arguments */
 
 typedef struct ref_args {
     const char *run, *out, *tol;
@@ -472,18 +593,21 @@ static int parse_args(int argc, char **argv, ref_args *a)
     return RS_OK;
 }
 
+/* ------------------------------------------------------------ run state */
+
+/* Everything read from a run folder, owned here (state_free). */
 typedef struct ref_state {
+    const char *run;
     char *shaders, *scene;
     rt_manifest m;
     int have_m;
     rs_scene sc;
     int have_sc;
-    run_pass passes[5];
-    float *g_pos, *g_nrm, *g_alb, *g_lp, *g_em, *g_depth;
-    float *r_pos, *r_nrm, *r_flux, *r_depth;
-    float *ssao, *blur, *color; /* GPU outputs, memory order */
-    int w, h, rsm;
-    int sw, sh, sdiv; /* ssao pass size and screen divisor (ssao.scale) */
+    const ref_impl *impl[RT_MAX_PASSES]; /* per manifest pass; NULL: no CPU implementation */
+    unsigned need[RT_MAX_PASSES];        /* per pass, a bit per output the CPU reference reads */
+    float *layer[RT_MAX_PASSES][RT_MAX_ATTACHMENTS]; /* memory-order copies of those outputs */
+    int bound[N_SAMPLERS][2];                        /* (pass, output) of each sampler, or -1 */
+    int size_w[N_SIZE_KINDS], size_h[N_SIZE_KINDS];  /* the run's extent of each pass size kind */
 } ref_state;
 
 static void state_free(ref_state *s)
@@ -494,13 +618,9 @@ static void state_free(ref_state *s)
         rt_manifest_free(&s->m);
     if (s->have_sc)
         rs_scene_free(&s->sc);
-    for (int i = 0; i < 5; i++)
-        if (s->passes[i].layers)
-            rs_layers_free(s->passes[i].layers, s->passes[i].n);
-    float *bufs[] = {s->g_pos, s->g_nrm,  s->g_alb,   s->g_lp, s->g_em, s->g_depth, s->r_pos,
-                     s->r_nrm, s->r_flux, s->r_depth, s->ssao, s->blur, s->color};
-    for (size_t i = 0; i < RS_COUNT(bufs); i++)
-        free(bufs[i]);
+    for (int p = 0; p < RT_MAX_PASSES; p++)
+        for (int a = 0; a < RT_MAX_ATTACHMENTS; a++)
+            free(s->layer[p][a]);
 }
 
 static const char *json_str(const cJSON *j, const char *key)
@@ -509,7 +629,8 @@ static const char *json_str(const cJSON *j, const char *key)
     return cJSON_IsString(v) ? v->valuestring : NULL;
 }
 
-static int load_state(const char *run, ref_state *s)
+/* RUN/run.json: the shaders folder and the scene file of the run. */
+static int read_run_json(const char *run, ref_state *s)
 {
     if (!rs_is_dir(run)) {
         rs_error("%s: run folder not found", run);
@@ -517,17 +638,13 @@ static int load_state(const char *run, ref_state *s)
     }
     char *jp = rs_path_join(run, "run.json");
     char *text = rs_read_file(jp, NULL);
-    if (!text) {
-        free(jp);
-        return RS_ERR;
-    }
-    cJSON *j = cJSON_Parse(text);
+    cJSON *j = text ? cJSON_Parse(text) : NULL;
     free(text);
-    int rc = RS_OK;
-    if (!j) {
+    int rc = text ? RS_OK : RS_ERR;
+    if (text && !j) {
         rs_error("%s: not valid JSON", jp);
         rc = RS_ERR;
-    } else {
+    } else if (j) {
         const char *sh = json_str(j, "shaders"), *scn = json_str(j, "scene");
         if (!sh || !scn) {
             rs_error("%s: %s: missing or not a string", jp, !sh ? "shaders" : "scene");
@@ -536,84 +653,269 @@ static int load_state(const char *run, ref_state *s)
             s->shaders = resolve_path(run, sh);
             s->scene = resolve_path(run, scn);
         }
-        cJSON_Delete(j);
     }
+    cJSON_Delete(j);
     free(jp);
-    if (rc != RS_OK)
-        return rc;
+    return rc;
+}
+
+/* Binds sampler NAME of CPU pass P to the output it reads, as the manifest's
+ * inputs of P say, and marks that output as needed. */
+static int bind_sampler(ref_state *s, int p, const char *name)
+{
+    const rt_pass_desc *pd = &s->m.passes[p];
+    const int k = sampler_index(name);
+    assert(k >= 0); /* every sampler of ref_impls is in ref_samplers */
+    for (int i = 0; i < pd->n_inputs; i++) {
+        const rt_input_desc *in = &pd->inputs[i];
+        if (strcmp(in->sampler, name))
+            continue;
+        const rt_attachment_desc *ad = &s->m.passes[in->pass].outputs[in->attachment];
+        if (rt_format_channels(ad->format) != ref_samplers[k].channels) {
+            rs_error("%s/manifest.json: pass '%s': input %s: %s, the CPU reference wants %d channels",
+                     s->shaders, pd->name, name, rt_format_name(ad->format), ref_samplers[k].channels);
+            return RS_ERR;
+        }
+        s->bound[k][0] = in->pass;
+        s->bound[k][1] = in->attachment;
+        s->need[in->pass] |= 1u << in->attachment;
+        return RS_OK;
+    }
+    rs_error("%s/manifest.json: pass '%s': no input %s, which its CPU reference reads", s->shaders, pd->name,
+             name);
+    return RS_ERR;
+}
+
+/* Which passes of the manifest have a CPU implementation, and which of the
+ * run's layers those read and compare. */
+static int plan_passes(ref_state *s)
+{
+    for (int k = 0; k < N_SAMPLERS; k++)
+        s->bound[k][0] = s->bound[k][1] = -1;
+    for (int p = 0; p < s->m.n_passes; p++) {
+        const ref_impl *im = s->impl[p] = impl_named(s->m.passes[p].name);
+        if (!im)
+            continue;
+        const char *why = im->check ? im->check(&s->m) : NULL;
+        if (why) {
+            rs_error("%s/manifest.json: %s", s->shaders, why);
+            return RS_ERR;
+        }
+        int a = rt_manifest_attachment(&s->m.passes[p], im->att);
+        if (a < 0 || rt_format_channels(s->m.passes[p].outputs[a].format) != im->channels) {
+            rs_error("%s/manifest.json: pass '%s': no %d-channel output %s to compare", s->shaders, im->pass,
+                     im->channels, im->att);
+            return RS_ERR;
+        }
+        s->need[p] |= 1u << a;
+        for (const char *const *n = im->samplers; *n; n++)
+            if (bind_sampler(s, p, *n) != RS_OK)
+                return RS_ERR;
+    }
+    return RS_OK;
+}
+
+/* Reads every needed PASS.exr of the run (in pipeline order, so the first
+ * broken file is the one named) and keeps the needed layers; layers of one
+ * pass size kind must agree in size. */
+static int load_layers(ref_state *s)
+{
+    rs_layer *exr[RT_MAX_PASSES] = {0};
+    int n_exr[RT_MAX_PASSES] = {0}, rc = RS_OK;
+    for (int p = 0; p < s->m.n_passes && rc == RS_OK; p++)
+        if (s->need[p])
+            rc = load_run_pass(s->run, s->m.passes[p].name, &exr[p], &n_exr[p]);
+    for (int p = 0; p < s->m.n_passes && rc == RS_OK; p++) {
+        const rt_pass_desc *pd = &s->m.passes[p];
+        for (int a = 0; a < pd->n_outputs && rc == RS_OK; a++) {
+            if (!(s->need[p] & (1u << a)))
+                continue;
+            const rt_attachment_desc *ad = &pd->outputs[a];
+            s->layer[p][a] = take_layer(s->run, pd->name, exr[p], n_exr[p], ad->name,
+                                        rt_format_channels(ad->format), &s->size_w[pd->size],
+                                        &s->size_h[pd->size]);
+            rc = s->layer[p][a] ? RS_OK : RS_ERR;
+        }
+    }
+    for (int p = 0; p < s->m.n_passes; p++)
+        rs_layers_free(exr[p], n_exr[p]);
+    return rc;
+}
+
+/* Index of the first needed pass of size kind K (for messages), or -1. */
+static int pass_of_size(const ref_state *s, rt_size_kind k)
+{
+    for (int p = 0; p < s->m.n_passes; p++)
+        if (s->need[p] && s->m.passes[p].size == k)
+            return p;
+    return -1;
+}
+
+/* The run's extents against the manifest: the RSM is rsm.size square, the
+ * scaled passes (ssao.scale) are their size kind of the screen. */
+static int check_sizes(const ref_state *s)
+{
+    const int w = s->size_w[RT_SIZE_SCREEN], h = s->size_h[RT_SIZE_SCREEN], rw = s->size_w[RT_SIZE_RSM];
+    if (!w) {
+        rs_error("%s/manifest.json: no screen-sized pass for the CPU reference to read", s->shaders);
+        return RS_ERR;
+    }
+    for (int k = RT_SIZE_SCREEN_HALF; k < N_SIZE_KINDS; k++) {
+        int p = pass_of_size(s, (rt_size_kind)k), want_w, want_h;
+        rt_size_extent((rt_size_kind)k, w, h, rw, &want_w, &want_h);
+        if (p >= 0 && (s->size_w[k] != want_w || s->size_h[k] != want_h)) {
+            rs_error("%s/%s.exr: size %dx%d, want %dx%d (pass size %s of %s/manifest.json)", s->run,
+                     s->m.passes[p].name, s->size_w[k], s->size_h[k], want_w, want_h,
+                     rt_size_name((rt_size_kind)k), s->shaders);
+            return RS_ERR;
+        }
+    }
+    int rp = pass_of_size(s, RT_SIZE_RSM);
+    if (rp >= 0 && (rw != s->size_h[RT_SIZE_RSM] || rw != s->m.params.rsm_size)) {
+        rs_error("%s/%s.exr: size %dx%d, want rsm.size=%d of %s/manifest.json", s->run, s->m.passes[rp].name, rw,
+                 s->size_h[RT_SIZE_RSM], s->m.params.rsm_size, s->shaders);
+        return RS_ERR;
+    }
+    return RS_OK;
+}
+
+/* Parse (run.json, manifest, scene), plan (which passes, which layers), read
+ * (the EXRs) and validate (their sizes). */
+static int load_state(const char *run, ref_state *s)
+{
+    s->run = run;
+    if (read_run_json(run, s) != RS_OK)
+        return RS_ERR;
     if (rt_manifest_load(s->shaders, &s->m) != RS_OK)
         return RS_ERR;
     s->have_m = 1;
     if (rs_scene_load(s->scene, &s->sc) != RS_OK)
         return RS_ERR;
     s->have_sc = 1;
-    static const char *const names[5] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
-    for (int i = 0; i < 5; i++)
-        if (load_run_pass(run, names[i], &s->passes[i]) != RS_OK)
-            return RS_ERR;
-    int rw = 0, rh = 0, w = 0, h = 0;
-    if (!(s->r_pos = take_layer(run, "rsm", &s->passes[0], "position", 4, &rw, &rh)) ||
-        !(s->r_nrm = take_layer(run, "rsm", &s->passes[0], "normal", 4, &rw, &rh)) ||
-        !(s->r_flux = take_layer(run, "rsm", &s->passes[0], "flux", 4, &rw, &rh)) ||
-        !(s->r_depth = take_layer(run, "rsm", &s->passes[0], "depth", 1, &rw, &rh)) ||
-        !(s->g_pos = take_layer(run, "gbuffer", &s->passes[1], "position", 4, &w, &h)) ||
-        !(s->g_nrm = take_layer(run, "gbuffer", &s->passes[1], "normal", 4, &w, &h)) ||
-        !(s->g_alb = take_layer(run, "gbuffer", &s->passes[1], "albedo", 4, &w, &h)) ||
-        !(s->g_lp = take_layer(run, "gbuffer", &s->passes[1], "lightpos", 4, &w, &h)) ||
-        !(s->g_em = take_layer(run, "gbuffer", &s->passes[1], "emissive", 4, &w, &h)) ||
-        !(s->g_depth = take_layer(run, "gbuffer", &s->passes[1], "depth", 1, &w, &h)) ||
-        !(s->ssao = take_layer(run, "ssao", &s->passes[2], "ao", 1, &s->sw, &s->sh)) ||
-        !(s->blur = take_layer(run, "blur", &s->passes[3], "ao", 1, &w, &h)) ||
-        !(s->color = take_layer(run, "lighting", &s->passes[4], "color", 4, &w, &h)))
+    if (plan_passes(s) != RS_OK || load_layers(s) != RS_OK)
         return RS_ERR;
-    int si = rt_manifest_pass(&s->m, "ssao");
-    rt_size_kind sk = si >= 0 ? s->m.passes[si].size : RT_SIZE_SCREEN;
-    s->sdiv = rt_size_divisor(sk);
-    int want_w, want_h;
-    rt_size_extent(sk, w, h, rw, &want_w, &want_h);
-    if (s->sdiv < 1 || s->sw != want_w || s->sh != want_h) {
-        rs_error("%s/ssao.exr: size %dx%d, want %dx%d (pass size %s of %s/manifest.json)", run, s->sw, s->sh,
-                 want_w, want_h, rt_size_name(sk), s->shaders);
-        return RS_ERR;
-    }
-    if (rw != rh || rw != s->m.params.rsm_size) {
-        rs_error("%s/rsm.exr: size %dx%d, want rsm.size=%d of %s/manifest.json", run, rw, rh,
-                 s->m.params.rsm_size, s->shaders);
-        return RS_ERR;
-    }
-    if (s->m.sets.kernel_n < 1 || s->m.sets.noise_m < 1 || !s->m.sets.kernel || !s->m.sets.noise) {
-        rs_error("%s/manifest.json: ssao kernel/noise: missing baked sets", s->shaders);
-        return RS_ERR;
-    }
-    s->w = w;
-    s->h = h;
-    s->rsm = rw;
-    return RS_OK;
+    return check_sizes(s);
 }
 
 /* The uniforms are recomputed from the scene file; if it (or the scene
  * loader) changed since the run, R, k and the camera may no longer match.
  * The G-buffer's lightpos is the light matrix applied to the position, so
  * recomputing it checks the light matrix (and so the scene) cheaply. */
-static double lightpos_mismatch(const ref_state *s, const rs_frame_ubo *f)
+static double lightpos_mismatch(const rs_ref_inputs *in, const rs_frame_ubo *f)
 {
+    if (!in->g_depth || !in->g_lightpos || !in->g_position)
+        return 0;
     double worst = 0;
-    long npix = (long)s->w * s->h, step = npix / 4096 + 1;
+    long npix = (long)in->w * in->h, step = npix / 4096 + 1;
     for (long i = 0; i < npix; i += step) {
-        if (s->g_depth[i] == 1.0f || s->g_lp[i * 4 + 3] < 0.5f)
+        if (in->g_depth[i] == 1.0f || in->g_lightpos[i * 4 + 3] < 0.5f)
             continue;
         float c[4];
-        mat_point(f->light_view_proj, s->g_pos + i * 4, c);
+        mat_point(f->light_view_proj, in->g_position + i * 4, c);
         float want[3] = {(c[0] / c[3]) * 0.5f + 0.5f, (c[1] / c[3]) * 0.5f + 0.5f, c[2] / c[3]};
         for (int k = 0; k < 3; k++)
-            worst = fmax(worst, fabs((double)want[k] - s->g_lp[i * 4 + k]));
+            worst = fmax(worst, fabs((double)want[k] - in->g_lightpos[i * 4 + k]));
     }
     return worst;
 }
 
-enum { P_SSAO = 0, P_BLUR, P_LIGHT, P_COUNT };
-static const char *const ref_pass[P_COUNT] = {"ssao", "blur", "lighting"};
-static const char *const ref_att[P_COUNT] = {"ao", "ao", "color"};
+/* Points the CPU passes' inputs at the run's layers and recomputes the
+ * uniforms. */
+static void ctx_init(const ref_state *s, ref_ctx *c)
+{
+    memset(c, 0, sizeof(*c));
+    c->v = &s->m.params;
+    c->b = &s->m.sets;
+    c->in.w = s->size_w[RT_SIZE_SCREEN];
+    c->in.h = s->size_h[RT_SIZE_SCREEN];
+    c->in.rsm_size = s->size_w[RT_SIZE_RSM];
+    for (int k = 0; k < N_SAMPLERS; k++) {
+        const int p = s->bound[k][0], a = s->bound[k][1];
+        if (p < 0)
+            continue;
+        *(const float **)((char *)&c->in + ref_samplers[k].field) = s->layer[p][a];
+        if (ref_samplers[k].field == IN_FIELD(ssao)) {
+            const rt_size_kind sk = s->m.passes[p].size;
+            c->ao_w = s->size_w[sk];
+            c->ao_h = s->size_h[sk];
+            c->ao_div = rt_size_divisor(sk);
+        }
+    }
+    rs_ref_frame_fill(&s->sc, c->v, c->in.w, c->in.h, &c->f);
+}
+
+/* ------------------------------------------------------------ recompute */
+
+/* One CPU pass: its pixels (memory-order indices into its own extent), the
+ * CPU and GPU values there, and the per-pixel errors of the comparison. */
+typedef struct ref_job {
+    const ref_impl *impl;
+    int pass, w, h, div, nc;
+    long n;
+    long *idx;
+    float *cpu, *gpu;     /* n * nc */
+    const float *gpu_mem; /* the run's output, w * h * nc, owned by the state */
+    float *err;           /* per compared pixel */
+    double secs;
+} ref_job;
+
+typedef struct ref_work {
+    ref_job job[RT_MAX_PASSES];
+    int n_jobs;
+    int full;
+    long n; /* screen pixels compared */
+    rs_diff_row rows[RT_MAX_PASSES];
+    rs_diff_result r;
+} ref_work;
+
+static void work_free(ref_work *w)
+{
+    for (int i = 0; i < w->n_jobs; i++) {
+        free(w->job[i].idx);
+        free(w->job[i].cpu);
+        free(w->job[i].gpu);
+        free(w->job[i].err);
+    }
+}
+
+/* Every pixel of N (FULL) or SAMPLES drawn with SEED; the same draw for every
+ * pass of the same extent. */
+static long *pick_pixels(long npix, int full, long samples, uint64_t seed, long *n)
+{
+    *n = full ? npix : samples;
+    long *idx = rs_malloc(sizeof(long) * (size_t)*n);
+    uint64_t st = seed;
+    for (long i = 0; i < *n; i++)
+        idx[i] = full ? i : (long)(splitmix64(&st) % (uint64_t)npix);
+    return idx;
+}
+
+static void job_init(const ref_state *s, const ref_args *a, int full, int p, ref_job *j)
+{
+    const rt_pass_desc *pd = &s->m.passes[p];
+    j->impl = s->impl[p];
+    j->pass = p;
+    j->nc = j->impl->channels;
+    j->w = s->size_w[pd->size];
+    j->h = s->size_h[pd->size];
+    j->div = rt_size_divisor(pd->size);
+    j->gpu_mem = s->layer[p][rt_manifest_attachment(pd, j->impl->att)];
+    j->idx = pick_pixels((long)j->w * j->h, full, a->samples, a->seed, &j->n);
+}
+
+static void job_compute(const ref_ctx *c, ref_job *j)
+{
+    double t0 = rs_now();
+    const int nc = j->nc;
+    j->cpu = rs_calloc((size_t)j->n * nc, sizeof(float));
+    j->gpu = rs_malloc(sizeof(float) * (size_t)j->n * nc);
+    for (long i = 0; i < j->n; i++) {
+        const int x = (int)(j->idx[i] % j->w), y = (int)(j->idx[i] / j->w);
+        j->impl->pixel(c, j->div, x, y, j->cpu + i * nc);
+        memcpy(j->gpu + i * nc, j->gpu_mem + j->idx[i] * nc, sizeof(float) * (size_t)nc);
+    }
+    j->secs = rs_now() - t0;
+}
 
 /* Saved (top-row-first) layer from a memory-order buffer. */
 static void saved_layer(rs_layer *l, const char *name, const float *mem, int w, int h, int nc)
@@ -621,6 +923,78 @@ static void saved_layer(rs_layer *l, const char *name, const float *mem, int w, 
     rs_layer_init(l, name, w, h, nc, 0);
     flip_rows(l->data, mem, w, h, nc);
 }
+
+/* VALS (one per compared pixel) as a layer: the pass's image when FULL,
+ * else one row of samples. */
+static void job_layer(const ref_job *j, int full, const float *vals, rs_layer *l)
+{
+    if (full) {
+        saved_layer(l, j->impl->att, vals, j->w, j->h, j->nc);
+        return;
+    }
+    rs_layer_init(l, j->impl->att, (int)j->n, 1, j->nc, 0);
+    memcpy(l->data, vals, sizeof(float) * (size_t)j->n * j->nc);
+}
+
+static void job_compare(ref_job *j, const rs_tol_table *tol, int full, rs_diff_row *row)
+{
+    memset(row, 0, sizeof(*row));
+    snprintf(row->pass, sizeof(row->pass), "%s", j->impl->pass);
+    snprintf(row->att, sizeof(row->att), "%s", j->impl->att);
+    row->kind = rs_tol_kind_of(j->impl->att);
+    row->tol = rs_tol_for(tol, j->impl->pass, j->impl->att);
+    rs_layer lg, lc;
+    job_layer(j, full, j->gpu, &lg);
+    job_layer(j, full, j->cpu, &lc);
+    j->err = rs_malloc(sizeof(float) * (size_t)lg.w * lg.h);
+    rs_diff_layers(&lg, &lc, row->kind, row->tol, 0, &row->m, j->err);
+    row->status = row->m.within ? RS_ROW_WITHIN : RS_ROW_OVER;
+    if (!full) { /* sample index -> saved coordinates */
+        long wi = j->idx[row->m.worst_x];
+        row->m.worst_x = (int)(wi % j->w);
+        row->m.worst_y = j->h - 1 - (int)(wi / j->w);
+    }
+    rs_layer_free(&lg);
+    rs_layer_free(&lc);
+}
+
+/* Recomputes every CPU pass of the manifest, in its order, and compares. */
+static void work_run(const ref_state *s, const ref_args *a, const rs_tol_table *tol, ref_work *w)
+{
+    const long npix = (long)s->size_w[RT_SIZE_SCREEN] * s->size_h[RT_SIZE_SCREEN];
+    w->full = a->full || npix <= 256L * 256L;
+    w->n = w->full ? npix : a->samples;
+    ref_ctx c;
+    ctx_init(s, &c);
+    double lp_err = lightpos_mismatch(&c.in, &c.f);
+    if (lp_err > 1e-3)
+        rs_warn("%s: gbuffer lightpos differs by %.3g from the light matrix of %s: the scene or the "
+                "scene loader changed since the run, the recomputed uniforms may not match",
+                a->run, lp_err, s->scene);
+    for (int p = 0; p < s->m.n_passes; p++) {
+        if (!s->impl[p])
+            continue;
+        ref_job *j = &w->job[w->n_jobs];
+        job_init(s, a, w->full, p, j);
+        job_compute(&c, j);
+        job_compare(j, tol, w->full, &w->rows[w->n_jobs]);
+        w->n_jobs++;
+    }
+    w->r = (rs_diff_result){.title = "rsmc ref",
+                            .label_a = "GPU",
+                            .label_b = "CPU",
+                            .run_a = a->run,
+                            .run_b = "CPU reference",
+                            .n_rows = w->n_jobs,
+                            .rows = w->rows};
+    snprintf(w->r.info_a, sizeof(w->r.info_a), "%dx%d, rsm %d, %s", c.in.w, c.in.h, c.in.rsm_size,
+             s->shaders);
+    snprintf(w->r.info_b, sizeof(w->r.info_b), w->full ? "all %ld pixels" : "%ld sampled pixels, seed %llu",
+             w->n, (unsigned long long)a->seed);
+    rs_diff_summarize(&w->r);
+}
+
+/* ------------------------------------------------------------ outputs */
 
 static int write_png_layer(const char *dir, const char *rel, const rs_layer *l)
 {
@@ -633,6 +1007,155 @@ static int write_png_layer(const char *dir, const char *rel, const rs_layer *l)
     return rc;
 }
 
+/* The CPU image of a job: full, or the sampled pixels over zero. */
+static void job_cpu_image(const ref_job *j, int full, rs_layer *ol)
+{
+    if (full) {
+        saved_layer(ol, j->impl->att, j->cpu, j->w, j->h, j->nc);
+        return;
+    }
+    float *mem = rs_calloc((size_t)j->w * j->h * j->nc, sizeof(float));
+    for (long i = 0; i < j->n; i++)
+        memcpy(mem + j->idx[i] * j->nc, j->cpu + i * j->nc, sizeof(float) * (size_t)j->nc);
+    saved_layer(ol, j->impl->att, mem, j->w, j->h, j->nc);
+    free(mem);
+}
+
+/* img/GPU.PASS.ATT.png, img/CPU.PASS.ATT.png, heat/PASS.ATT.png (full mode)
+ * and PASS.exr into DIR; the row learns the relative paths. */
+static int write_job_files(const char *dir, const ref_job *j, int full, rs_diff_row *row)
+{
+    const char *pass = j->impl->pass, *att = j->impl->att;
+    rs_layer ol, gl_full;
+    job_cpu_image(j, full, &ol);
+    snprintf(row->img_a, sizeof(row->img_a), "img/GPU.%s.%s.png", pass, att);
+    snprintf(row->img_b, sizeof(row->img_b), "img/CPU.%s.%s.png", pass, att);
+    saved_layer(&gl_full, att, j->gpu_mem, j->w, j->h, j->nc);
+    int rc = write_png_layer(dir, row->img_a, &gl_full);
+    rs_layer_free(&gl_full);
+    if (rc == RS_OK)
+        rc = write_png_layer(dir, row->img_b, &ol);
+    char rel[128];
+    if (rc == RS_OK && full) {
+        uint8_t *px = rs_malloc((size_t)j->w * j->h * 3);
+        rs_diff_heat_rgb(j->err, j->w, j->h, px);
+        snprintf(rel, sizeof(rel), "heat/%s.%s.png", pass, att);
+        snprintf(row->heat, sizeof(row->heat), "%s", rel);
+        char *hp = rs_path_join(dir, rel);
+        rc = rs_png_write(hp, j->w, j->h, 3, px);
+        free(hp);
+        free(px);
+    }
+    if (rc == RS_OK) {
+        snprintf(rel, sizeof(rel), "%s.exr", pass);
+        char *ep = rs_path_join(dir, rel);
+        rc = rs_exr_write(ep, &ol, 1);
+        free(ep);
+    }
+    rs_layer_free(&ol);
+    return rc;
+}
+
+static int make_subdirs(const char *dir)
+{
+    static const char *const subs[] = {"img", "heat"};
+    int rc = RS_OK;
+    for (size_t i = 0; i < RS_COUNT(subs) && rc == RS_OK; i++) {
+        char *d = rs_path_join(dir, subs[i]);
+        rc = rs_mkdir_p(d);
+        free(d);
+    }
+    return rc;
+}
+
+/* The manifest's passes without a CPU implementation, for ref.json. */
+static cJSON *no_cpu_json(const ref_state *s)
+{
+    cJSON *arr = cJSON_CreateArray();
+    for (int p = 0; p < s->m.n_passes; p++) {
+        if (s->impl[p])
+            continue;
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddStringToObject(o, "pass", s->m.passes[p].name);
+        cJSON_AddStringToObject(o, "note", "no CPU implementation");
+        cJSON_AddBoolToObject(o, "read_as_input", s->need[p] != 0);
+        cJSON_AddItemToArray(arr, o);
+    }
+    return arr;
+}
+
+static int write_ref_json(const char *dir, const ref_state *s, const ref_args *a, const ref_work *w)
+{
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "run", a->run);
+    cJSON_AddStringToObject(root, "shaders", s->shaders);
+    cJSON_AddStringToObject(root, "scene", s->scene);
+    cJSON_AddNumberToObject(root, "width", s->size_w[RT_SIZE_SCREEN]);
+    cJSON_AddNumberToObject(root, "height", s->size_h[RT_SIZE_SCREEN]);
+    cJSON_AddStringToObject(root, "pixels", w->full ? "full" : "sampled");
+    cJSON_AddNumberToObject(root, "samples", (double)w->n);
+    cJSON_AddNumberToObject(root, "seed", (double)a->seed);
+    cJSON_AddNumberToObject(root, "within", w->r.n_within);
+    cJSON_AddNumberToObject(root, "over", w->r.n_over);
+    cJSON *arr = cJSON_AddArrayToObject(root, "rows");
+    for (int i = 0; i < w->r.n_rows; i++)
+        cJSON_AddItemToArray(arr, rs_diff_row_json(&w->rows[i], 0));
+    cJSON_AddItemToObject(root, "no_cpu_implementation", no_cpu_json(s));
+    char *txt = cJSON_Print(root);
+    cJSON_Delete(root);
+    rs_buf b = {0};
+    rs_buf_puts(&b, txt);
+    rs_buf_puts(&b, "\n");
+    free(txt);
+    char *jp = rs_path_join(dir, "ref.json");
+    int rc = rs_write_file_atomic(jp, b.data, b.len);
+    free(jp);
+    rs_buf_free(&b);
+    return rc;
+}
+
+/* -o DIR: everything into a staging folder that replaces DIR only when all
+ * of it was written. */
+static int write_outputs(const ref_state *s, const ref_args *a, ref_work *w)
+{
+    rs_stage stage = {0};
+    if (rs_stage_begin(&stage, a->out) != RS_OK)
+        return RS_ERR;
+    int rc = make_subdirs(stage.tmp_dir);
+    for (int i = 0; i < w->n_jobs && rc == RS_OK; i++)
+        rc = write_job_files(stage.tmp_dir, &w->job[i], w->full, &w->rows[i]);
+    if (rc == RS_OK)
+        rc = write_ref_json(stage.tmp_dir, s, a, w);
+    if (rc == RS_OK) {
+        char *hp = rs_path_join(stage.tmp_dir, "report.html");
+        rc = rs_report_write_html(hp, &w->r);
+        free(hp);
+    }
+    if (rc == RS_OK)
+        return rs_stage_commit(&stage);
+    rs_stage_abort(&stage);
+    return rc;
+}
+
+/* The table, the passes left to the GPU, and the summary line last. */
+static void print_summary(const ref_state *s, const ref_work *w)
+{
+    rs_diff_print_table(stdout, &w->r);
+    for (int p = 0; p < s->m.n_passes; p++)
+        if (!s->impl[p])
+            printf("%-9s %-9s no CPU implementation%s\n", s->m.passes[p].name, "-",
+                   s->need[p] ? " (read as input)" : "");
+    double secs = 0;
+    for (int i = 0; i < w->n_jobs; i++)
+        secs += w->job[i].secs;
+    printf("ref: %s (%.2fs CPU)\n", w->full ? "all pixels" : "sampled pixels", secs);
+    printf("ref:");
+    for (int i = 0; i < w->n_jobs; i++)
+        printf(" %s %s (max abs %.3g)", w->rows[i].pass, w->rows[i].status == RS_ROW_WITHIN ? "PASS" : "FAIL",
+               w->rows[i].m.max_abs);
+    printf("\n");
+}
+
 int ref_main(int argc, char **argv)
 {
     ref_args a;
@@ -643,233 +1166,19 @@ int ref_main(int argc, char **argv)
     if (a.tol && rs_tol_load_ini(&tol, a.tol) != RS_OK)
         return RS_EXIT_BAD_INPUT;
     ref_state s;
+    ref_work w;
     memset(&s, 0, sizeof(s));
-    if (load_state(a.run, &s) != RS_OK) {
-        state_free(&s);
-        return RS_EXIT_BAD_INPUT;
-    }
-    const int w = s.w, h = s.h;
-    const long npix = (long)w * h;
-    rs_frame_ubo f;
-    rs_ref_frame_fill(&s.sc, &s.m.params, w, h, &f);
-    double lp_err = lightpos_mismatch(&s, &f);
-    if (lp_err > 1e-3)
-        rs_warn("%s: gbuffer lightpos differs by %.3g from the light matrix of %s: the scene or the "
-                "scene loader changed since the run, the recomputed uniforms may not match",
-                a.run, lp_err, s.scene);
-    rs_ref_inputs in = {.w = w,
-                        .h = h,
-                        .g_position = s.g_pos,
-                        .g_normal = s.g_nrm,
-                        .g_albedo = s.g_alb,
-                        .g_lightpos = s.g_lp,
-                        .g_emissive = s.g_em,
-                        .g_depth = s.g_depth,
-                        .rsm_size = s.rsm,
-                        .r_position = s.r_pos,
-                        .r_normal = s.r_nrm,
-                        .r_flux = s.r_flux,
-                        .r_depth = s.r_depth,
-                        .ssao = s.ssao,
-                        .ao = s.blur};
-    const rs_variant *v = &s.m.params;
-    const rs_bake *bk = &s.m.sets;
-
-    /* pixels: all (memory order) or a seeded sample */
-    int full = a.full || npix <= 256L * 256L;
-    long n = full ? npix : a.samples;
-    long *idx = rs_malloc(sizeof(long) * (size_t)n);
-    uint64_t st = a.seed;
-    for (long i = 0; i < n; i++)
-        idx[i] = full ? i : (long)(splitmix64(&st) % (uint64_t)npix);
-    /* the ssao pass may be smaller (ssao.scale): its own pixels, picked the same way */
-    const long snpix = (long)s.sw * s.sh;
-    long sn = full ? snpix : a.samples;
-    long *sidx = rs_malloc(sizeof(long) * (size_t)sn);
-    st = a.seed;
-    for (long i = 0; i < sn; i++)
-        sidx[i] = full ? i : (long)(splitmix64(&st) % (uint64_t)snpix);
-    const int pw[P_COUNT] = {s.sw, w, w}, ph[P_COUNT] = {s.sh, h, h};
-    const long pn[P_COUNT] = {sn, n, n};
-    long *const pidx[P_COUNT] = {sidx, idx, idx};
-
-    /* CPU values and GPU values at those pixels, per pass */
-    static const int nc[P_COUNT] = {1, 1, 4};
-    const float *gpu_mem[P_COUNT] = {s.ssao, s.blur, s.color};
-    float *cpu[P_COUNT], *gpu[P_COUNT];
-    double t0 = rs_now(), secs[P_COUNT];
-    for (int p = 0; p < P_COUNT; p++) {
-        cpu[p] = rs_calloc((size_t)pn[p] * nc[p], sizeof(float));
-        gpu[p] = rs_malloc(sizeof(float) * (size_t)pn[p] * nc[p]);
-        for (long i = 0; i < pn[p]; i++) {
-            int x = (int)(pidx[p][i] % pw[p]), y = (int)(pidx[p][i] / pw[p]);
-            float *o = cpu[p] + i * nc[p];
-            if (p == P_SSAO)
-                o[0] = ssao_pixel_div(&in, &f, v, bk, x, y, s.sdiv);
-            else if (p == P_BLUR)
-                o[0] = blur_pixel_div(s.ssao, s.sw, s.sh, s.g_depth, w, v->blur_size, x, y, s.sdiv);
-            else
-                rs_ref_lighting_pixel(&in, &f, v, bk, x, y, o);
-            memcpy(gpu[p] + i * nc[p], gpu_mem[p] + pidx[p][i] * nc[p], sizeof(float) * (size_t)nc[p]);
-        }
-        secs[p] = rs_now() - t0;
-        t0 = rs_now();
-    }
-
-    rs_diff_row rows[P_COUNT];
-    rs_diff_result r = {.title = "rsmc ref",
-                        .label_a = "GPU",
-                        .label_b = "CPU",
-                        .run_a = a.run,
-                        .run_b = "CPU reference",
-                        .n_rows = P_COUNT,
-                        .rows = rows};
-    snprintf(r.info_a, sizeof(r.info_a), "%dx%d, rsm %d, %s", w, h, s.rsm, s.shaders);
-    snprintf(r.info_b, sizeof(r.info_b), full ? "all %ld pixels" : "%ld sampled pixels, seed %llu", n,
-             (unsigned long long)a.seed);
-    rs_stage stage = {0};
-    int rc = RS_OK;
-    if (a.out) {
-        if (rs_stage_begin(&stage, a.out) != RS_OK)
-            rc = RS_ERR;
-        else {
-            char *d = rs_path_join(stage.tmp_dir, "img");
-            rc = rs_mkdir_p(d);
-            free(d);
-            d = rs_path_join(stage.tmp_dir, "heat");
-            if (rc == RS_OK)
-                rc = rs_mkdir_p(d);
-            free(d);
-        }
-    }
-    rs_layer out_layers[P_COUNT];
-    memset(out_layers, 0, sizeof(out_layers));
-    for (int p = 0; p < P_COUNT; p++) {
-        rs_diff_row *row = &rows[p];
-        memset(row, 0, sizeof(*row));
-        snprintf(row->pass, sizeof(row->pass), "%s", ref_pass[p]);
-        snprintf(row->att, sizeof(row->att), "%s", ref_att[p]);
-        row->kind = rs_tol_kind_of(ref_att[p]);
-        row->tol = rs_tol_for(&tol, ref_pass[p], ref_att[p]);
-        rs_layer lg, lc;
-        const int W = pw[p], H = ph[p];
-        const long N = pn[p];
-        const long *ix = pidx[p];
-        if (full) {
-            saved_layer(&lg, ref_att[p], gpu[p], W, H, nc[p]);
-            saved_layer(&lc, ref_att[p], cpu[p], W, H, nc[p]);
-        } else {
-            rs_layer_init(&lg, ref_att[p], (int)N, 1, nc[p], 0);
-            rs_layer_init(&lc, ref_att[p], (int)N, 1, nc[p], 0);
-            memcpy(lg.data, gpu[p], sizeof(float) * (size_t)N * nc[p]);
-            memcpy(lc.data, cpu[p], sizeof(float) * (size_t)N * nc[p]);
-        }
-        float *err = rs_malloc(sizeof(float) * (size_t)lg.w * lg.h);
-        rs_diff_layers(&lg, &lc, row->kind, row->tol, 0, &row->m, err);
-        row->status = row->m.within ? RS_ROW_WITHIN : RS_ROW_OVER;
-        if (!full) { /* sample index -> saved coordinates */
-            long wi = ix[row->m.worst_x];
-            row->m.worst_x = (int)(wi % W);
-            row->m.worst_y = H - 1 - (int)(wi / W);
-        }
-        if (rc == RS_OK && a.out) {
-            /* ref image: full, or the sampled pixels over zero */
-            rs_layer *ol = &out_layers[p];
-            if (full) {
-                *ol = lc;
-                lc.data = NULL;
-            } else {
-                float *mem = rs_calloc((size_t)W * H * nc[p], sizeof(float));
-                for (long i = 0; i < N; i++)
-                    memcpy(mem + ix[i] * nc[p], cpu[p] + i * nc[p], sizeof(float) * (size_t)nc[p]);
-                saved_layer(ol, ref_att[p], mem, W, H, nc[p]);
-                free(mem);
-            }
-            char rel[128];
-            snprintf(row->img_a, sizeof(row->img_a), "img/GPU.%s.%s.png", ref_pass[p], ref_att[p]);
-            snprintf(row->img_b, sizeof(row->img_b), "img/CPU.%s.%s.png", ref_pass[p], ref_att[p]);
-            rs_layer gl_full;
-            saved_layer(&gl_full, ref_att[p], gpu_mem[p], W, H, nc[p]);
-            rc = write_png_layer(stage.tmp_dir, row->img_a, &gl_full);
-            rs_layer_free(&gl_full);
-            if (rc == RS_OK)
-                rc = write_png_layer(stage.tmp_dir, row->img_b, ol);
-            if (rc == RS_OK && full) {
-                uint8_t *px = rs_malloc((size_t)W * H * 3);
-                rs_diff_heat_rgb(err, W, H, px);
-                snprintf(rel, sizeof(rel), "heat/%s.%s.png", ref_pass[p], ref_att[p]);
-                snprintf(row->heat, sizeof(row->heat), "%s", rel);
-                char *hp = rs_path_join(stage.tmp_dir, rel);
-                rc = rs_png_write(hp, W, H, 3, px);
-                free(hp);
-                free(px);
-            }
-            if (rc == RS_OK) {
-                snprintf(rel, sizeof(rel), "%s.exr", ref_pass[p]);
-                char *ep = rs_path_join(stage.tmp_dir, rel);
-                rc = rs_exr_write(ep, ol, 1);
-                free(ep);
-            }
-        }
-        free(err);
-        rs_layer_free(&lg);
-        if (lc.data)
-            rs_layer_free(&lc);
-    }
-    rs_diff_summarize(&r);
-    if (rc == RS_OK && a.out) {
-        cJSON *root = cJSON_CreateObject();
-        cJSON_AddStringToObject(root, "run", a.run);
-        cJSON_AddStringToObject(root, "shaders", s.shaders);
-        cJSON_AddStringToObject(root, "scene", s.scene);
-        cJSON_AddNumberToObject(root, "width", w);
-        cJSON_AddNumberToObject(root, "height", h);
-        cJSON_AddStringToObject(root, "pixels", full ? "full" : "sampled");
-        cJSON_AddNumberToObject(root, "samples", (double)n);
-        cJSON_AddNumberToObject(root, "seed", (double)a.seed);
-        cJSON_AddNumberToObject(root, "within", r.n_within);
-        cJSON_AddNumberToObject(root, "over", r.n_over);
-        cJSON *arr = cJSON_AddArrayToObject(root, "rows");
-        for (int p = 0; p < P_COUNT; p++)
-            cJSON_AddItemToArray(arr, rs_diff_row_json(&rows[p], 0));
-        char *txt = cJSON_Print(root);
-        cJSON_Delete(root);
-        rs_buf b = {0};
-        rs_buf_puts(&b, txt);
-        rs_buf_puts(&b, "\n");
-        free(txt);
-        char *jp = rs_path_join(stage.tmp_dir, "ref.json");
-        rc = rs_write_file_atomic(jp, b.data, b.len);
-        free(jp);
-        rs_buf_free(&b);
-        if (rc == RS_OK) {
-            char *hp = rs_path_join(stage.tmp_dir, "report.html");
-            rc = rs_report_write_html(hp, &r);
-            free(hp);
-        }
-    }
-    if (a.out && stage.tmp_dir) {
-        if (rc == RS_OK)
-            rc = rs_stage_commit(&stage);
-        else
-            rs_stage_abort(&stage);
-    }
-    for (int p = 0; p < P_COUNT; p++) {
-        free(cpu[p]);
-        free(gpu[p]);
-        if (out_layers[p].data)
-            rs_layer_free(&out_layers[p]);
-    }
-    free(idx);
-    free(sidx);
+    memset(&w, 0, sizeof(w));
+    int rc = RS_EXIT_BAD_INPUT;
+    if (load_state(a.run, &s) != RS_OK)
+        goto done;
+    work_run(&s, &a, &tol, &w);
+    if (a.out && write_outputs(&s, &a, &w) != RS_OK)
+        goto done;
+    print_summary(&s, &w);
+    rc = w.r.n_over ? 1 : 0;
+done:
+    work_free(&w);
     state_free(&s);
-    if (rc != RS_OK)
-        return RS_EXIT_BAD_INPUT;
-    rs_diff_print_table(stdout, &r);
-    printf("ref: %s (%.2fs CPU)\n", full ? "all pixels" : "sampled pixels", secs[0] + secs[1] + secs[2]);
-    printf("ref: ssao %s (max abs %.3g) blur %s (max abs %.3g) lighting %s (max abs %.3g)\n",
-           rows[0].status == RS_ROW_WITHIN ? "PASS" : "FAIL", rows[0].m.max_abs,
-           rows[1].status == RS_ROW_WITHIN ? "PASS" : "FAIL", rows[1].m.max_abs,
-           rows[2].status == RS_ROW_WITHIN ? "PASS" : "FAIL", rows[2].m.max_abs);
-    return r.n_over ? 1 : 0;
+    return rc;
 }

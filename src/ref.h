@@ -62,4 +62,9 @@ void rs_ref_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_va
 void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
                            const rs_bake *b, int x, int y, float out[4]);
 
+/* The attachment `rsmc ref` recomputes and compares for manifest pass PASS,
+ * or NULL when that pass has no CPU implementation (the scene passes, or a
+ * pass added to the templates since). */
+const char *rs_ref_cpu_attachment(const char *pass);
+
 #endif

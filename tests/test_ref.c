@@ -418,6 +418,21 @@ static void frame_uniforms(void **state)
     assert_float_equal(c[1] / c[3], 0, 1e-6);
 }
 
+/* `rsmc ref` recomputes the screen-space passes and leaves the others (the
+ * scene passes, a post pass such as tonemap) to the GPU as "no CPU
+ * implementation" instead of failing on them. */
+static void cpu_pass_table(void **state)
+{
+    (void)state;
+    assert_string_equal(rs_ref_cpu_attachment("ssao"), "ao");
+    assert_string_equal(rs_ref_cpu_attachment("blur"), "ao");
+    assert_string_equal(rs_ref_cpu_attachment("lighting"), "color");
+    assert_null(rs_ref_cpu_attachment("rsm"));
+    assert_null(rs_ref_cpu_attachment("gbuffer"));
+    assert_null(rs_ref_cpu_attachment("tonemap"));
+    assert_null(rs_ref_cpu_attachment(""));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -428,6 +443,7 @@ int main(void)
         cmocka_unit_test(pcss_lit_and_blocked),
         cmocka_unit_test(rsm_gather),
         cmocka_unit_test(frame_uniforms),
+        cmocka_unit_test(cpu_pass_table),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
