@@ -7,6 +7,9 @@
  * against glslangValidator run once per stage; per-pass times per backend
  * over image sizes, sample counts and triangle counts, with least-squares
  * fits; baked vs --mode dynamic; peak RSS and attachment bytes.
+ * The per-pass tables have one column per pass of the manifest the bench
+ * generated (a pass added to the templates shows up with no change here);
+ * the figures about particular passes are named in `measures` below.
  * Writes DIR/bench.json and DIR/bench.md and prints where they are.
  */
 #define _GNU_SOURCE
@@ -22,9 +25,35 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "manifest.h"
 #include "util.h"
 
 extern char **environ;
+
+/* ---------------------------------------------------------- measurements */
+
+typedef enum { M_BAKED_VS_DYNAMIC, M_SWEEP, M_TRIANGLES } measure_kind;
+
+/* The figures that time particular passes rather than every pass: what is
+ * varied (a parameter of SPEC §4, the mode, or the scene) and which passes
+ * are timed (their times summed). A measurement whose pass is not in the
+ * manifest is skipped with a note in bench.md. */
+typedef struct bench_measure {
+    measure_kind kind;
+    const char *param;
+    const char *pass[2]; /* second may be NULL */
+    const char *vals[4]; /* M_SWEEP: the values, also swept by gen --sweep */
+} bench_measure;
+
+static const bench_measure measures[] = {
+    {M_BAKED_VS_DYNAMIC, "--mode dynamic", {"lighting"}, {0}},
+    {M_SWEEP, "rsm.samples", {"lighting"}, {"16", "64", "151", "400"}},
+    {M_SWEEP, "ssao.kernel", {"ssao"}, {"8", "16", "48", "128"}},
+    {M_TRIANGLES, "triangles", {"rsm", "gbuffer"}, {0}},
+};
+enum { SWEEP_VALS = 4 };
+
+/* ---------------------------------------------------------------- context */
 
 typedef struct bench_ctx {
     char self[4096];
@@ -33,8 +62,13 @@ typedef struct bench_ctx {
     int quick;
     int frames;
     cJSON *root;
+    cJSON *runs; /* root's "runs" */
     rs_buf md;
+    rs_buf devmd; /* device lines, appended to md last */
     long peak_rss_kb;
+    char *seed, *dyn, *half; /* generated variants */
+    int n_passes;            /* the seed variant's passes, in order */
+    char passes[RT_MAX_PASSES][32];
 } bench_ctx;
 
 /* Runs ARGV (NULL-terminated) with stdout/stderr to LOG; returns exit status
@@ -133,69 +167,79 @@ static double run_gen(bench_ctx *b, const char *out, const char *cache, const ch
     return s;
 }
 
+/* The Vulkan flavour of a GLSL file, as a Makefile's sed step would make it
+ * (gl_VertexID is gl_VertexIndex in Vulkan GLSL), written to DST. */
+static void write_vk_flavour(const char *src, const char *dst)
+{
+    char *text = rs_read_file_quiet(src, NULL);
+    if (!text)
+        return;
+    rs_buf vt = {0};
+    for (const char *q = text; *q;) {
+        const char *hit = strstr(q, "gl_VertexID");
+        if (!hit) {
+            rs_buf_puts(&vt, q);
+            break;
+        }
+        rs_buf_append(&vt, q, (size_t)(hit - q));
+        rs_buf_puts(&vt, "gl_VertexIndex");
+        q = hit + strlen("gl_VertexID");
+    }
+    FILE *f = fopen(dst, "wb");
+    if (f) {
+        fwrite(vt.data ? vt.data : "", 1, vt.len, f);
+        fclose(f);
+    }
+    rs_buf_free(&vt);
+    free(text);
+}
+
+/* One stage of the baseline: sed, both compiles, both validations; returns
+ * seconds or -1 when a tool fails. */
+static double baseline_stage(bench_ctx *b, const char *shaders, const char *pass, const char *stage,
+                             const char *log)
+{
+    char *src = rs_sprintf("%s/glsl/%s.%s", shaders, pass, stage);
+    char *vk = rs_sprintf("%s/base-%s.%s.vk.spv", b->work, pass, stage);
+    char *gl = rs_sprintf("%s/base-%s.%s.gl.spv", b->work, pass, stage);
+    char *vsrc = rs_sprintf("%s/base-%s.%s", b->work, pass, stage);
+    double total = rs_now();
+    write_vk_flavour(src, vsrc);
+    total = rs_now() - total;
+    char *a1[] = {"glslangValidator", "-V", "--target-env", "vulkan1.1", vsrc, "-o", vk, NULL};
+    char *a2[] = {"glslangValidator", "-G", src, "-o", gl, NULL};
+    char *a3[] = {"spirv-val", "--target-env", "vulkan1.1", vk, NULL};
+    char *a4[] = {"spirv-val", "--target-env", "opengl4.5", gl, NULL};
+    char *const *all[] = {a1, a2, a3, a4};
+    for (int k = 0; k < 4; k++) {
+        double t = 0;
+        int rc = spawn_wait(b, all[k], log, &t);
+        total += t;
+        if (rc != 0) { /* a baseline that fails is no baseline */
+            rs_warn("bench: baseline %s failed on %s (exit %d), see %s/bench.log", all[k][0], src, rc, b->work);
+            total = -1;
+            break;
+        }
+    }
+    free(vsrc);
+    free(src);
+    free(vk);
+    free(gl);
+    return total;
+}
+
 /* Compiles every emitted GLSL stage with glslangValidator, one process per
  * stage and target, as a Makefile would (the baseline). */
 static double run_baseline(bench_ctx *b, const char *shaders)
 {
-    static const char *passes[] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
     static const char *stages[] = {"vert", "frag"};
     double total = 0;
     char *log = log_path(b);
-    for (size_t p = 0; p < RS_COUNT(passes); p++)
-        for (size_t s = 0; s < RS_COUNT(stages); s++) {
-            char *src = rs_sprintf("%s/glsl/%s.%s", shaders, passes[p], stages[s]);
-            char *vk = rs_sprintf("%s/base-%s.%s.vk.spv", b->work, passes[p], stages[s]);
-            char *gl = rs_sprintf("%s/base-%s.%s.gl.spv", b->work, passes[p], stages[s]);
-            /* the Vulkan flavour of the text, as a Makefile's sed step would
-             * make it (gl_VertexID is gl_VertexIndex in Vulkan GLSL) */
-            char *vsrc = rs_sprintf("%s/base-%s.%s", b->work, passes[p], stages[s]);
-            double t_sed = rs_now();
-            char *text = rs_read_file_quiet(src, NULL);
-            if (text) {
-                rs_buf vt = {0};
-                for (const char *q = text; *q;) {
-                    const char *hit = strstr(q, "gl_VertexID");
-                    if (!hit) {
-                        rs_buf_puts(&vt, q);
-                        break;
-                    }
-                    rs_buf_append(&vt, q, (size_t)(hit - q));
-                    rs_buf_puts(&vt, "gl_VertexIndex");
-                    q = hit + strlen("gl_VertexID");
-                }
-                FILE *f = fopen(vsrc, "wb");
-                if (f) {
-                    fwrite(vt.data ? vt.data : "", 1, vt.len, f);
-                    fclose(f);
-                }
-                rs_buf_free(&vt);
-                free(text);
-            }
-            total += rs_now() - t_sed;
-            char *a1[] = {"glslangValidator", "-V", "--target-env", "vulkan1.1", vsrc, "-o", vk, NULL};
-            char *a2[] = {"glslangValidator", "-G", src, "-o", gl, NULL};
-            char *a3[] = {"spirv-val", "--target-env", "vulkan1.1", vk, NULL};
-            char *a4[] = {"spirv-val", "--target-env", "opengl4.5", gl, NULL};
-            char *const *all[] = {a1, a2, a3, a4};
-            for (int k = 0; k < 4; k++) {
-                double t = 0;
-                int rc = spawn_wait(b, all[k], log, &t);
-                total += t;
-                if (rc != 0) { /* a baseline that fails is no baseline */
-                    rs_warn("bench: baseline %s failed on %s (exit %d), see %s/bench.log", all[k][0], src, rc,
-                            b->work);
-                    total = -1;
-                    break;
-                }
-            }
-            free(vsrc);
-            free(src);
-            free(vk);
-            free(gl);
-            if (total < 0)
-                goto done;
+    for (int p = 0; p < b->n_passes && total >= 0; p++)
+        for (size_t s = 0; s < RS_COUNT(stages) && total >= 0; s++) {
+            double t = baseline_stage(b, shaders, b->passes[p], stages[s], log);
+            total = t < 0 ? -1 : total + t;
         }
-done:
     free(log);
     return total;
 }
@@ -263,7 +307,55 @@ static double frame_ms(const cJSON *run)
     return t;
 }
 
-static const char *PASSES[] = {"rsm", "gbuffer", "ssao", "blur", "lighting"};
+/* The pass list of the variant in SHADERS (its manifest), for the columns of
+ * every per-pass table. */
+static int load_passes(bench_ctx *b, const char *shaders)
+{
+    rt_manifest m;
+    if (rt_manifest_load(shaders, &m) != RS_OK)
+        return RS_ERR;
+    b->n_passes = m.n_passes;
+    for (int i = 0; i < m.n_passes; i++)
+        snprintf(b->passes[i], sizeof b->passes[i], "%s", m.passes[i].name);
+    rt_manifest_free(&m);
+    return RS_OK;
+}
+
+static int has_pass(const bench_ctx *b, const char *pass)
+{
+    for (int i = 0; i < b->n_passes; i++)
+        if (!strcmp(b->passes[i], pass))
+            return 1;
+    return 0;
+}
+
+/* The first pass of M missing from the manifest, with a note in bench.md;
+ * NULL when M can be measured. */
+static const char *measure_missing(bench_ctx *b, const bench_measure *m)
+{
+    for (int i = 0; i < 2 && m->pass[i]; i++)
+        if (!has_pass(b, m->pass[i])) {
+            rs_buf_printf(&b->md, "(%s on pass %s skipped: the manifest of %s has no pass %s)\n\n", m->param,
+                          m->pass[i], b->seed, m->pass[i]);
+            return m->pass[i];
+        }
+    return NULL;
+}
+
+static const bench_measure *measure_of(measure_kind k)
+{
+    for (size_t i = 0; i < RS_COUNT(measures); i++)
+        if (measures[i].kind == k)
+            return &measures[i];
+    return NULL;
+}
+
+/* The summed time of M's passes in RUN. */
+static double measure_ms(const bench_measure *m, const cJSON *run)
+{
+    double t = pass_ms(run, m->pass[0]);
+    return m->pass[1] ? t + pass_ms(run, m->pass[1]) : t;
+}
 
 /* Index of the run (of N, NULLs skipped) with the median time of PASS (the
  * whole frame for NULL); -1 if none. */
@@ -304,24 +396,51 @@ static void ab_runs(bench_ctx *b, const char *sh_a, const char *sh_b, const char
     }
 }
 
+static void ab_free(cJSON **ra, cJSON **rb, int rounds)
+{
+    for (int k = 0; k < rounds; k++) {
+        cJSON_Delete(ra[k]);
+        cJSON_Delete(rb[k]);
+    }
+}
+
+/* ------------------------------------------------------------ table rows */
+
 static void md_run_row(bench_ctx *b, const char *label, const cJSON *run)
 {
     rs_buf_printf(&b->md, "| %s |", label);
-    for (size_t i = 0; i < RS_COUNT(PASSES); i++)
-        rs_buf_printf(&b->md, " %.2f |", run ? pass_ms(run, PASSES[i]) : NAN);
+    for (int i = 0; i < b->n_passes; i++)
+        rs_buf_printf(&b->md, " %.2f |", run ? pass_ms(run, b->passes[i]) : NAN);
     rs_buf_printf(&b->md, " %.2f |\n", run ? frame_ms(run) : NAN);
 }
 
 static void md_run_header(bench_ctx *b, const char *first)
 {
-    rs_buf_printf(&b->md,
-                  "| %s | rsm | gbuffer | ssao | blur | lighting | frame |\n"
-                  "|---|---:|---:|---:|---:|---:|---:|\n",
-                  first);
+    rs_buf_printf(&b->md, "| %s |", first);
+    for (int i = 0; i < b->n_passes; i++)
+        rs_buf_printf(&b->md, " %s |", b->passes[i]);
+    rs_buf_puts(&b->md, " frame |\n|---|");
+    for (int i = 0; i <= b->n_passes; i++)
+        rs_buf_puts(&b->md, "---:|");
+    rs_buf_puts(&b->md, "\n");
 }
 
-static cJSON *json_run_entry(const cJSON *run, const char *backend, const char *scene, int size,
-                             const char *variant)
+/* A row of a per-pass table with TEXT in the first cell and VALUE (already
+ * formatted) in the column of pass AT (NULL: none); the other cells empty. */
+static void md_note_row(bench_ctx *b, const char *text, const char *at, const char *value)
+{
+    rs_buf_printf(&b->md, "| %s |", text);
+    for (int i = 0; i < b->n_passes; i++) {
+        if (at && !strcmp(b->passes[i], at))
+            rs_buf_printf(&b->md, " %s |", value);
+        else
+            rs_buf_puts(&b->md, " |");
+    }
+    rs_buf_puts(&b->md, " |\n");
+}
+
+static cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend, const char *scene,
+                             int size, const char *variant)
 {
     cJSON *e = cJSON_CreateObject();
     cJSON_AddStringToObject(e, "backend", backend);
@@ -329,8 +448,8 @@ static cJSON *json_run_entry(const cJSON *run, const char *backend, const char *
     cJSON_AddNumberToObject(e, "size", size);
     cJSON_AddStringToObject(e, "variant", variant);
     cJSON *p = cJSON_AddObjectToObject(e, "pass_ms_median");
-    for (size_t i = 0; i < RS_COUNT(PASSES); i++)
-        cJSON_AddNumberToObject(p, PASSES[i], run ? pass_ms(run, PASSES[i]) : -1);
+    for (int i = 0; i < b->n_passes; i++)
+        cJSON_AddNumberToObject(p, b->passes[i], run ? pass_ms(run, b->passes[i]) : -1);
     cJSON_AddNumberToObject(e, "frame_ms", run ? frame_ms(run) : -1);
     if (run) {
         const cJSON *tri = cJSON_GetObjectItem(run, "triangles");
@@ -350,22 +469,64 @@ static char *scene_path(const char *name)
     return rs_sprintf("scenes/%s", name);
 }
 
-static int bench_gen(bench_ctx *b, char **shaders_out)
+/* ------------------------------------------------------------ generator */
+
+/* gen --sweep arguments for every swept parameter of `measures` (KEY=V,V,..),
+ * into ARGS (NULL-terminated) with their text in BUF. */
+static void sweep_args(const char **args, int cap, char bufs[][96])
+{
+    int n = 0;
+    for (size_t i = 0; i < RS_COUNT(measures) && n + 3 <= cap; i++) {
+        if (measures[i].kind != M_SWEEP)
+            continue;
+        char *t = bufs[n / 2];
+        int len = snprintf(t, 96, "%s=", measures[i].param);
+        for (int v = 0; v < SWEEP_VALS && len < 96; v++)
+            len += snprintf(t + len, (size_t)(96 - len), v ? ",%s" : "%s", measures[i].vals[v]);
+        args[n++] = "--sweep";
+        args[n++] = t;
+    }
+    args[n] = NULL;
+}
+
+/* The 16-variant sweep against 16 x the seed variant's baseline. */
+static void bench_gen_sweep(bench_ctx *b, cJSON *g, double mb)
+{
+    const char *sw[9];
+    char bufs[4][96];
+    sweep_args(sw, (int)RS_COUNT(sw), bufs);
+    char *sout = rs_path_join(b->work, "sweep");
+    double s = run_gen(b, sout, NULL, sw);
+    /* baseline for the sweep: 16 variants x per-stage compiles, timed
+     * on the seed variant and scaled (the same stages per variant). */
+    cJSON_AddNumberToObject(g, "sweep16_s", s);
+    cJSON_AddNumberToObject(g, "sweep16_baseline_s", mb * 16);
+    rs_buf_printf(&b->md,
+                  "| rsmc gen --sweep, 16 variants (all cores) | %.3f |\n"
+                  "| baseline for 16 variants (16 x the seed variant's per-stage time) | %.3f |\n",
+                  s, mb * 16);
+    rs_remove_tree(sout);
+    free(sout);
+}
+
+/* Cold, cached and baseline timings of gen on the seed variant, which stays
+ * in b->seed for the runs. */
+static int bench_gen(bench_ctx *b)
 {
     cJSON *g = cJSON_AddObjectToObject(b->root, "generator");
     int reps = b->quick ? 1 : 5;
     double cold[8], warm[8], base[8];
     char *out = rs_path_join(b->work, "gen-seed");
     char *cache = rs_path_join(b->work, "cache");
-    for (int i = 0; i < reps; i++) {
+    int rc = RS_ERR;
+    for (int i = 0; i < reps; i++)
         if ((cold[i] = run_gen(b, out, NULL, NULL)) < 0)
-            goto fail;
-    }
-    if (run_gen(b, out, cache, NULL) < 0) /* fill the cache */
-        goto fail;
+            goto done;
+    if (load_passes(b, out) != RS_OK || run_gen(b, out, cache, NULL) < 0) /* fill the cache */
+        goto done;
     for (int i = 0; i < reps; i++)
         if ((warm[i] = run_gen(b, out, cache, NULL)) < 0)
-            goto fail;
+            goto done;
     int have_base = 1;
     for (int i = 0; i < reps && have_base; i++)
         if ((base[i] = run_baseline(b, out)) < 0)
@@ -376,35 +537,21 @@ static int bench_gen(bench_ctx *b, char **shaders_out)
     cJSON_AddNumberToObject(g, "glslangValidator_per_stage_s", mb);
     rs_buf_printf(
         &b->md,
-        "## Generator (seed variant: 5 passes x 2 stages, GLSL + Vulkan SPIR-V + GL SPIR-V, validated)\n\n"
+        "## Generator (seed variant: %d passes x 2 stages, GLSL + Vulkan SPIR-V + GL SPIR-V, validated)\n\n"
         "| what | seconds (median of %d) |\n|---|---:|\n"
         "| rsmc gen, cold (--no-cache) | %.3f |\n| rsmc gen, cached | %.3f |\n"
         "| glslangValidator once per stage and target + spirv-val (baseline) | %.3f |\n",
-        reps, mc, mw, mb);
-    if (!b->quick) {
-        const char *sw[] = {"--sweep", "rsm.samples=16,64,151,400", "--sweep", "ssao.kernel=8,16,48,128",
-                            NULL};
-        char *sout = rs_path_join(b->work, "sweep");
-        double s = run_gen(b, sout, NULL, sw);
-        /* baseline for the sweep: 16 variants x per-stage compiles, timed
-         * on the seed variant and scaled (the same 10 stages per variant). */
-        cJSON_AddNumberToObject(g, "sweep16_s", s);
-        cJSON_AddNumberToObject(g, "sweep16_baseline_s", mb * 16);
-        rs_buf_printf(&b->md,
-                      "| rsmc gen --sweep, 16 variants (all cores) | %.3f |\n"
-                      "| baseline for 16 variants (16 x the seed variant's per-stage time) | %.3f |\n",
-                      s, mb * 16);
-        rs_remove_tree(sout);
-        free(sout);
-    }
+        b->n_passes, reps, mc, mw, mb);
+    if (!b->quick)
+        bench_gen_sweep(b, g, mb);
     rs_buf_puts(&b->md, "\n");
-    free(cache);
-    *shaders_out = out;
-    return RS_OK;
-fail:
+    b->seed = out;
+    out = NULL;
+    rc = RS_OK;
+done:
     free(out);
     free(cache);
-    return RS_ERR;
+    return rc;
 }
 
 static char *gen_variant(bench_ctx *b, const char *tag, const char *const *extra)
@@ -420,183 +567,144 @@ static char *gen_variant(bench_ctx *b, const char *tag, const char *const *extra
     return out;
 }
 
-int bench_main(int argc, char **argv)
+/* ------------------------------------------------------------ tables */
+
+static const char *const backends[] = {"gl", "vk", "gl-spirv"};
+enum { N_BACKENDS = (int)RS_COUNT(backends), MAX_SIZES = 4 };
+
+/* The device strings of backend BE, as its first run's run.json records them. */
+static void note_device(bench_ctx *b, int be, const cJSON *r)
 {
-    bench_ctx b = {0};
-    rs_buf devmd = {0};
-    int gen_only = 0;
-    const char *dir = "build/bench";
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--quick"))
-            b.quick = 1;
-        else if (!strcmp(argv[i], "--gen-only"))
-            gen_only = 1;
-        else if (!strcmp(argv[i], "-o") && i + 1 < argc)
-            dir = argv[++i];
-        else {
-            rs_error("bench: unknown argument '%s' (want --quick, --gen-only, -o DIR)", argv[i]);
-            return RS_EXIT_BAD_INPUT;
+    static const char *keys[] = {"api", "renderer", "version", "driver_name", "driver_info"};
+    cJSON *dj = cJSON_CreateObject();
+    rs_buf_printf(&b->devmd, "Device (%s):", backends[be]);
+    for (size_t k = 0; k < RS_COUNT(keys); k++) {
+        const cJSON *v = cJSON_GetObjectItem(r, keys[k]);
+        if (cJSON_IsString(v) && v->valuestring[0]) {
+            cJSON_AddStringToObject(dj, keys[k], v->valuestring);
+            rs_buf_printf(&b->devmd, " %s;", v->valuestring);
         }
     }
-    ssize_t n = readlink("/proc/self/exe", b.self, sizeof b.self - 1);
-    if (n <= 0) {
-        rs_error("bench: cannot find own executable");
-        return RS_EXIT_BAD_INPUT;
-    }
-    b.self[n] = 0;
-    b.frames = b.quick ? 5 : 7;
-    b.dir = rs_strdup(dir);
-    if (rs_mkdir_p(b.dir) != RS_OK) {
-        free(b.dir);
-        return RS_EXIT_BAD_INPUT;
-    }
-    b.work = rs_path_join(b.dir, "work");
-    rs_remove_tree(b.work);
-    if (rs_mkdir_p(b.work) != RS_OK) {
-        free(b.dir);
-        free(b.work);
-        return RS_EXIT_BAD_INPUT;
-    }
-    b.root = cJSON_CreateObject();
-    cJSON_AddStringToObject(b.root, "rsmc_version", RS_VERSION);
-    cJSON_AddNumberToObject(b.root, "cores", (double)sysconf(_SC_NPROCESSORS_ONLN));
-    cJSON_AddBoolToObject(b.root, "quick", b.quick);
-    cJSON_AddNumberToObject(b.root, "frames_per_run", b.frames);
-    rs_buf_printf(&b.md,
-                  "# rsmc bench%s\n\nMachine: %ld cores. Every per-pass figure is the median of %d frames "
-                  "after one warm-up frame (GPU timer queries / timestamps), in milliseconds.\n\n",
-                  b.quick ? " --quick" : "", sysconf(_SC_NPROCESSORS_ONLN), b.frames);
+    rs_buf_puts(&b->devmd, "\n\n");
+    if (!cJSON_GetObjectItem(b->root, "devices"))
+        cJSON_AddObjectToObject(b->root, "devices");
+    cJSON_AddItemToObject(cJSON_GetObjectItem(b->root, "devices"), backends[be], dj);
+}
 
-    int rc = RS_EXIT_BAD_INPUT;
-    char *seed = NULL, *dyn = NULL, *half = NULL;
-    if (bench_gen(&b, &seed) != RS_OK)
-        goto out;
-    if (gen_only)
-        goto write;
-    static const char *const dyn_args[] = {"--mode", "dynamic", NULL};
-    if (!(dyn = gen_variant(&b, "dynamic", dyn_args)))
-        goto out;
-    static const char *const half_args[] = {"--set", "attachments.position=rgba16f", NULL};
-    if (!(half = gen_variant(&b, "position-rgba16f", half_args)))
-        goto out;
+/* frame_ms = a + b * pixels over the sizes of one backend. */
+static void size_fit(bench_ctx *b, cJSON *fits, int be, const double *px, const double *ms, int np)
+{
+    if (np < 2)
+        return;
+    double a, k, res = fit_line(px, ms, np, &a, &k);
+    cJSON *f = cJSON_CreateObject();
+    cJSON_AddStringToObject(f, "backend", backends[be]);
+    cJSON_AddStringToObject(f, "model", "frame_ms = a + b * pixels");
+    cJSON_AddNumberToObject(f, "a", a);
+    cJSON_AddNumberToObject(f, "b_per_megapixel", k * 1e6);
+    cJSON_AddNumberToObject(f, "relative_rms_residual", res);
+    cJSON_AddItemToArray(fits, f);
+    char text[160];
+    snprintf(text, sizeof text, "fit %s: %.2f ms + %.2f ms/Mpixel (residual %.1f%%)", backends[be], a, k * 1e6,
+             res * 100);
+    md_note_row(b, text, NULL, NULL);
+}
 
-    cJSON *runs = cJSON_AddArrayToObject(b.root, "runs");
-    static const char *backends[] = {"gl", "vk", "gl-spirv"};
-    char *cornell = scene_path("cornell-box/cornell.ini");
-    int sizes_full[] = {256, 512, 1024, 1536}, sizes_quick[] = {64};
-    int *sizes = b.quick ? sizes_quick : sizes_full, nsizes = b.quick ? 1 : 4;
-    int info_done = 0;
-
-    /* 1. image size per backend */
-    rs_buf_puts(&b.md, "## Per pass by backend and image size (Cornell box, seed variant)\n\n");
-    md_run_header(&b, "backend, size");
+/* 1. Every pass per backend and image size. */
+static void bench_sizes(bench_ctx *b, const char *cornell)
+{
+    static const int sizes_full[] = {256, 512, 1024, 1536}, sizes_quick[] = {64};
+    const int *sizes = b->quick ? sizes_quick : sizes_full, nsizes = b->quick ? 1 : MAX_SIZES;
+    rs_buf_puts(&b->md, "## Per pass by backend and image size (Cornell box, seed variant)\n\n");
+    md_run_header(b, "backend, size");
     /* Sizes outer, backends inner, so that a change in the machine's load
      * falls on every backend alike; the table is then written per backend. */
-    cJSON *size_runs[RS_COUNT(backends)][4];
+    cJSON *size_runs[N_BACKENDS][MAX_SIZES];
     for (int s = 0; s < nsizes; s++)
-        for (size_t be = 0; be < RS_COUNT(backends); be++) {
+        for (int be = 0; be < N_BACKENDS; be++) {
             char tag[64];
             snprintf(tag, sizeof tag, "%s-%d", backends[be], sizes[s]);
-            size_runs[be][s] = run_once(&b, seed, backends[be], cornell, sizes[s], tag);
+            size_runs[be][s] = run_once(b, b->seed, backends[be], cornell, sizes[s], tag);
         }
-    cJSON *fits = cJSON_AddArrayToObject(b.root, "fit_pixels");
-    for (size_t be = 0; be < RS_COUNT(backends); be++) {
-        double px[4], ms[4];
-        int np = 0;
+    cJSON *fits = cJSON_AddArrayToObject(b->root, "fit_pixels");
+    for (int be = 0; be < N_BACKENDS; be++) {
+        double px[MAX_SIZES], ms[MAX_SIZES];
+        int np = 0, noted = 0;
         for (int s = 0; s < nsizes; s++) {
             cJSON *r = size_runs[be][s];
-            if (r && !(info_done & (1 << be))) {
-                /* device strings per backend, as run.json records them */
-                const char *keys[] = {"api", "renderer", "version", "driver_name", "driver_info"};
-                cJSON *dj = cJSON_CreateObject();
-                rs_buf_printf(&devmd, "Device (%s):", backends[be]);
-                for (size_t k = 0; k < RS_COUNT(keys); k++) {
-                    const cJSON *v = cJSON_GetObjectItem(r, keys[k]);
-                    if (cJSON_IsString(v) && v->valuestring[0]) {
-                        cJSON_AddStringToObject(dj, keys[k], v->valuestring);
-                        rs_buf_printf(&devmd, " %s;", v->valuestring);
-                    }
-                }
-                rs_buf_puts(&devmd, "\n\n");
-                if (!cJSON_GetObjectItem(b.root, "devices"))
-                    cJSON_AddObjectToObject(b.root, "devices");
-                cJSON_AddItemToObject(cJSON_GetObjectItem(b.root, "devices"), backends[be], dj);
-                info_done |= 1 << be;
-            }
+            if (r && !noted++)
+                note_device(b, be, r);
             char label[64];
             snprintf(label, sizeof label, "%s %dx%d", backends[be], sizes[s], sizes[s]);
-            md_run_row(&b, label, r);
-            cJSON_AddItemToArray(runs, json_run_entry(r, backends[be], "cornell-box", sizes[s], "seed"));
+            md_run_row(b, label, r);
+            cJSON_AddItemToArray(b->runs, json_run_entry(b, r, backends[be], "cornell-box", sizes[s], "seed"));
             if (r) {
                 px[np] = (double)sizes[s] * sizes[s];
                 ms[np++] = frame_ms(r);
             }
             cJSON_Delete(r);
         }
-        if (np >= 2) {
-            double a, k, res = fit_line(px, ms, np, &a, &k);
-            cJSON *f = cJSON_CreateObject();
-            cJSON_AddStringToObject(f, "backend", backends[be]);
-            cJSON_AddStringToObject(f, "model", "frame_ms = a + b * pixels");
-            cJSON_AddNumberToObject(f, "a", a);
-            cJSON_AddNumberToObject(f, "b_per_megapixel", k * 1e6);
-            cJSON_AddNumberToObject(f, "relative_rms_residual", res);
-            cJSON_AddItemToArray(fits, f);
-            rs_buf_printf(&b.md, "| fit %s: %.2f ms + %.2f ms/Mpixel (residual %.1f%%) | | | | | | |\n",
-                          backends[be], a, k * 1e6, res * 100);
-        }
+        size_fit(b, fits, be, px, ms, np);
     }
-    rs_buf_puts(&b.md, "\n");
+    rs_buf_puts(&b->md, "\n");
+}
 
-    /* 2. baked vs dynamic */
-    int sz = b.quick ? 64 : 512;
-    /* Alternating baked/dynamic runs per backend; each row is the
-     * run with the median lighting time of its mode, so one load spike on
-     * this shared machine cannot decide the ratio. */
-    int rounds = b.quick ? 1 : AB_MAX_ROUNDS;
-    rs_buf_printf(&b.md,
+/* 2. Baked vs --mode dynamic, on the pass the measurement names. */
+static void bench_baked(bench_ctx *b, const char *cornell, int sz, int rounds)
+{
+    const bench_measure *m = measure_of(M_BAKED_VS_DYNAMIC);
+    const char *pass = m->pass[0];
+    /* Alternating baked/dynamic runs per backend; each row is the run with
+     * the median time of the pass of its mode, so one load spike on this
+     * shared machine cannot decide the ratio. */
+    rs_buf_printf(&b->md,
                   "## Baked vs --mode dynamic (%dx%d, Cornell box; %d alternating runs each, the run with "
-                  "the median lighting time)\n\n",
-                  sz, sz, rounds);
-    md_run_header(&b, "backend, mode");
-    cJSON *bvd = cJSON_AddArrayToObject(b.root, "baked_vs_dynamic");
-    for (size_t be = 0; be < RS_COUNT(backends); be++) {
+                  "the median %s time)\n\n",
+                  sz, sz, rounds, pass);
+    cJSON *bvd = cJSON_AddArrayToObject(b->root, "baked_vs_dynamic");
+    if (measure_missing(b, m))
+        return;
+    md_run_header(b, "backend, mode");
+    for (int be = 0; be < N_BACKENDS; be++) {
         cJSON *rb[AB_MAX_ROUNDS] = {0}, *rd[AB_MAX_ROUNDS] = {0};
-        ab_runs(&b, seed, dyn, "baked", "dyn", backends[be], cornell, sz, rounds, rb, rd);
-        int i1 = median_run(rb, rounds, "lighting"), i2 = median_run(rd, rounds, "lighting");
+        ab_runs(b, b->seed, b->dyn, "baked", "dyn", backends[be], cornell, sz, rounds, rb, rd);
+        int i1 = median_run(rb, rounds, pass), i2 = median_run(rd, rounds, pass);
         cJSON *r1 = i1 >= 0 ? rb[i1] : NULL, *r2 = i2 >= 0 ? rd[i2] : NULL;
         char l1[64], l2[64];
         snprintf(l1, sizeof l1, "%s baked", backends[be]);
         snprintf(l2, sizeof l2, "%s dynamic", backends[be]);
-        md_run_row(&b, l1, r1);
-        md_run_row(&b, l2, r2);
+        md_run_row(b, l1, r1);
+        md_run_row(b, l2, r2);
         cJSON *e = cJSON_CreateObject();
         cJSON_AddStringToObject(e, "backend", backends[be]);
         cJSON *sp = cJSON_AddObjectToObject(e, "speedup_dynamic_over_baked");
-        for (size_t i = 0; i < RS_COUNT(PASSES); i++)
-            cJSON_AddNumberToObject(sp, PASSES[i],
-                                    r1 && r2 ? pass_ms(r2, PASSES[i]) / pass_ms(r1, PASSES[i]) : -1);
+        for (int i = 0; i < b->n_passes; i++)
+            cJSON_AddNumberToObject(sp, b->passes[i],
+                                    r1 && r2 ? pass_ms(r2, b->passes[i]) / pass_ms(r1, b->passes[i]) : -1);
         cJSON_AddItemToArray(bvd, e);
-        if (r1 && r2)
-            rs_buf_printf(&b.md, "| %s speed-up of baked lighting | | | | | %.2fx | |\n", backends[be],
-                          pass_ms(r2, "lighting") / pass_ms(r1, "lighting"));
-        for (int k = 0; k < rounds; k++) {
-            cJSON_Delete(rb[k]);
-            cJSON_Delete(rd[k]);
+        if (r1 && r2) {
+            char text[96], val[32];
+            snprintf(text, sizeof text, "%s speed-up of baked %s", backends[be], pass);
+            snprintf(val, sizeof val, "%.2fx", pass_ms(r2, pass) / pass_ms(r1, pass));
+            md_note_row(b, text, pass, val);
         }
+        ab_free(rb, rd, rounds);
     }
-    rs_buf_puts(&b.md, "\n");
+    rs_buf_puts(&b->md, "\n");
+}
 
-    /* 2b. attachment formats: position rgba32f (default) vs rgba16f */
-    rs_buf_printf(&b.md,
+/* 2b. Attachment formats: position rgba32f (default) vs rgba16f, whole frame. */
+static void bench_formats(bench_ctx *b, const char *cornell, int sz, int rounds)
+{
+    rs_buf_printf(&b->md,
                   "## attachments.position rgba32f vs rgba16f (%dx%d, Cornell box; %d alternating runs each, "
                   "the run with the median frame time; error: docs/PERF.md)\n\n",
                   sz, sz, rounds);
-    md_run_header(&b, "backend, position format");
-    cJSON *afj = cJSON_AddArrayToObject(b.root, "attachment_formats");
-    for (size_t be = 0; half && be < 2; be++) { /* gl, vk */
+    md_run_header(b, "backend, position format");
+    cJSON *afj = cJSON_AddArrayToObject(b->root, "attachment_formats");
+    for (int be = 0; b->half && be < 2; be++) { /* gl, vk */
         cJSON *r32[AB_MAX_ROUNDS] = {0}, *r16[AB_MAX_ROUNDS] = {0};
-        ab_runs(&b, seed, half, "pos32", "pos16", backends[be], cornell, sz, rounds, r32, r16);
+        ab_runs(b, b->seed, b->half, "pos32", "pos16", backends[be], cornell, sz, rounds, r32, r16);
         int i1 = median_run(r32, rounds, NULL), i2 = median_run(r16, rounds, NULL);
         const cJSON *runs2[2] = {i1 >= 0 ? r32[i1] : NULL, i2 >= 0 ? r16[i2] : NULL};
         const char *fmt[2] = {"rgba32f", "rgba16f"};
@@ -605,130 +713,253 @@ int bench_main(int argc, char **argv)
             const cJSON *ab = runs2[f] ? cJSON_GetObjectItem(runs2[f], "attachment_bytes") : NULL;
             snprintf(label, sizeof label, "%s %s (%.1f MB of attachments)", backends[be], fmt[f],
                      ab ? cJSON_GetNumberValue(ab) / 1e6 : -1.0);
-            md_run_row(&b, label, runs2[f]);
+            md_run_row(b, label, runs2[f]);
             char variant[64];
             snprintf(variant, sizeof variant, "seed, attachments.position=%s", fmt[f]);
-            cJSON_AddItemToArray(afj, json_run_entry(runs2[f], backends[be], "cornell-box", sz, variant));
+            cJSON_AddItemToArray(afj, json_run_entry(b, runs2[f], backends[be], "cornell-box", sz, variant));
         }
-        for (int k = 0; k < rounds; k++) {
-            cJSON_Delete(r32[k]);
-            cJSON_Delete(r16[k]);
+        ab_free(r32, r16, rounds);
+    }
+    rs_buf_puts(&b->md, "\n");
+}
+
+/* One value V of sweep M: its own variant, one run on gl and vk; the times
+ * of M's pass into ms[2]. */
+static void sweep_value(bench_ctx *b, const bench_measure *m, int v, const char *cornell, double ms[2])
+{
+    char set[64], tag[64];
+    snprintf(set, sizeof set, "%s=%s", m->param, m->vals[v]);
+    snprintf(tag, sizeof tag, "%s-%s", m->param, m->vals[v]);
+    const char *extra[] = {"--set", set, NULL};
+    char *sh = gen_variant(b, tag, extra);
+    ms[0] = ms[1] = NAN;
+    for (int be = 0; be < 2 && sh; be++) {
+        char t2[96];
+        snprintf(t2, sizeof t2, "%s-%s", tag, backends[be]);
+        cJSON *r = run_once(b, sh, backends[be], cornell, 512, t2);
+        ms[be] = r ? measure_ms(m, r) : NAN;
+        cJSON_Delete(r);
+    }
+    free(sh);
+}
+
+static void bench_sweep(bench_ctx *b, const bench_measure *m, const char *cornell, cJSON *sj)
+{
+    double xs[SWEEP_VALS], ys[2][SWEEP_VALS];
+    for (int v = 0; v < SWEEP_VALS; v++) {
+        double ms[2];
+        sweep_value(b, m, v, cornell, ms);
+        xs[v] = atof(m->vals[v]);
+        ys[0][v] = ms[0];
+        ys[1][v] = ms[1];
+        rs_buf_printf(&b->md, "| %s | %s | %.2f | %.2f |\n", m->param, m->vals[v], ms[0], ms[1]);
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddStringToObject(e, "key", m->param);
+        cJSON_AddNumberToObject(e, "value", xs[v]);
+        cJSON_AddNumberToObject(e, "gl_ms", ms[0]);
+        cJSON_AddNumberToObject(e, "vk_ms", ms[1]);
+        cJSON_AddItemToArray(sj, e);
+    }
+    for (int be = 0; be < 2; be++) {
+        double a, k, res = fit_line(xs, ys[be], SWEEP_VALS, &a, &k);
+        rs_buf_printf(&b->md, "| fit %s %s | %.3f ms + %.4f ms/sample | residual %.1f%% | |\n", backends[be],
+                      m->param, a, k, res * 100);
+    }
+}
+
+/* 3. The cost of each swept parameter on its pass, gl and vk. */
+static void bench_samples(bench_ctx *b, const char *cornell)
+{
+    rs_buf_puts(&b->md, "## Cost vs");
+    int first = 1;
+    for (size_t i = 0; i < RS_COUNT(measures); i++)
+        if (measures[i].kind == M_SWEEP) {
+            rs_buf_printf(&b->md, "%s %s (%s pass)", first ? "" : " and", measures[i].param,
+                          measures[i].pass[0]);
+            first = 0;
+        }
+    rs_buf_puts(&b->md, ", 512x512, gl and vk\n\n| parameter | value | gl ms | vk ms |\n|---|---:|---:|---:|\n");
+    cJSON *sj = cJSON_AddArrayToObject(b->root, "samples");
+    for (size_t i = 0; i < RS_COUNT(measures); i++) {
+        const bench_measure *m = &measures[i];
+        if (m->kind != M_SWEEP)
+            continue;
+        if (!has_pass(b, m->pass[0])) { /* a table row, as the note would break the table */
+            rs_buf_printf(&b->md, "| %s | skipped: no pass %s in the manifest | | |\n", m->param, m->pass[0]);
+            continue;
+        }
+        bench_sweep(b, m, cornell, sj);
+    }
+    rs_buf_puts(&b->md, "\n");
+}
+
+/* 4. The scene passes' cost against the triangle count. */
+static void bench_triangles(bench_ctx *b)
+{
+    static const char *scenes[] = {"cornell-box/cornell.ini", "bunny.ini", "bunny-144k.ini", "conference.ini"};
+    const bench_measure *m = measure_of(M_TRIANGLES);
+    rs_buf_puts(&b->md, "## Cost vs triangles (512x512, seed variant)\n\n");
+    const int fit = !measure_missing(b, m);
+    md_run_header(b, "scene, backend");
+    for (int be = 0; be < 2; be++) {
+        double tx[RS_COUNT(scenes)], ty[RS_COUNT(scenes)];
+        int nt = 0;
+        for (size_t s = 0; s < RS_COUNT(scenes); s++) {
+            char *sp = scene_path(scenes[s]);
+            char tag[64];
+            snprintf(tag, sizeof tag, "tri-%zu-%s", s, backends[be]);
+            cJSON *r = run_once(b, b->seed, backends[be], sp, 512, tag);
+            char label[128];
+            snprintf(label, sizeof label, "%s (%.0f tris) %s", scenes[s],
+                     r ? cJSON_GetNumberValue(cJSON_GetObjectItem(r, "triangles")) : 0.0, backends[be]);
+            md_run_row(b, label, r);
+            cJSON_AddItemToArray(b->runs, json_run_entry(b, r, backends[be], scenes[s], 512, "seed"));
+            if (r && fit) {
+                tx[nt] = cJSON_GetNumberValue(cJSON_GetObjectItem(r, "triangles"));
+                ty[nt++] = measure_ms(m, r);
+            }
+            cJSON_Delete(r);
+            free(sp);
+        }
+        if (nt >= 2) {
+            double a, k, res = fit_line(tx, ty, nt, &a, &k);
+            char text[160];
+            snprintf(text, sizeof text, "fit %s (%s+%s): %.2f ms + %.3f ms/100K tris (residual %.1f%%)",
+                     backends[be], m->pass[0], m->pass[1], a, k * 1e5, res * 100);
+            md_note_row(b, text, NULL, NULL);
         }
     }
-    rs_buf_puts(&b.md, "\n");
+    rs_buf_puts(&b->md, "\n");
+}
 
-    if (!b.quick) {
-        /* 3. samples */
-        rs_buf_puts(
-            &b.md,
-            "## Cost vs rsm.samples (lighting pass) and ssao.kernel (ssao pass), 512x512, gl and vk\n\n"
-            "| parameter | value | gl ms | vk ms |\n|---|---:|---:|---:|\n");
-        static const char *const rs_vals[] = {"16", "64", "151", "400"};
-        static const char *const sk_vals[] = {"8", "16", "48", "128"};
-        struct {
-            const char *key, *pass;
-            const char *const *vals;
-        } sweeps[] = {{"rsm.samples", "lighting", rs_vals}, {"ssao.kernel", "ssao", sk_vals}};
-        cJSON *sj = cJSON_AddArrayToObject(b.root, "samples");
-        for (size_t sw = 0; sw < RS_COUNT(sweeps); sw++) {
-            double xs[2][4], ys[2][4];
-            for (int v = 0; v < 4; v++) {
-                char set[64], tag[64];
-                snprintf(set, sizeof set, "%s=%s", sweeps[sw].key, sweeps[sw].vals[v]);
-                snprintf(tag, sizeof tag, "%s-%s", sweeps[sw].key, sweeps[sw].vals[v]);
-                const char *extra[] = {"--set", set, NULL};
-                char *sh = gen_variant(&b, tag, extra);
-                double m[2] = {NAN, NAN};
-                for (int be = 0; be < 2 && sh; be++) {
-                    char t2[96];
-                    snprintf(t2, sizeof t2, "%s-%s", tag, backends[be]);
-                    cJSON *r = run_once(&b, sh, backends[be], cornell, 512, t2);
-                    m[be] = r ? pass_ms(r, sweeps[sw].pass) : NAN;
-                    xs[be][v] = atof(sweeps[sw].vals[v]);
-                    ys[be][v] = m[be];
-                    cJSON_Delete(r);
-                }
-                free(sh);
-                rs_buf_printf(&b.md, "| %s | %s | %.2f | %.2f |\n", sweeps[sw].key, sweeps[sw].vals[v], m[0],
-                              m[1]);
-                cJSON *e = cJSON_CreateObject();
-                cJSON_AddStringToObject(e, "key", sweeps[sw].key);
-                cJSON_AddNumberToObject(e, "value", atof(sweeps[sw].vals[v]));
-                cJSON_AddNumberToObject(e, "gl_ms", m[0]);
-                cJSON_AddNumberToObject(e, "vk_ms", m[1]);
-                cJSON_AddItemToArray(sj, e);
-            }
-            for (int be = 0; be < 2; be++) {
-                double a, k, res = fit_line(xs[be], ys[be], 4, &a, &k);
-                rs_buf_printf(&b.md, "| fit %s %s | %.3f ms + %.4f ms/sample | residual %.1f%% | |\n",
-                              backends[be], sweeps[sw].key, a, k, res * 100);
-            }
-        }
-        rs_buf_puts(&b.md, "\n");
+/* ------------------------------------------------------------ command */
 
-        /* 4. triangles */
-        rs_buf_puts(&b.md, "## Cost vs triangles (512x512, seed variant)\n\n");
-        md_run_header(&b, "scene, backend");
-        static const char *scenes[] = {"cornell-box/cornell.ini", "bunny.ini", "bunny-144k.ini",
-                                       "conference.ini"};
-        for (size_t be = 0; be < 2; be++) {
-            double tx[4], ty[4];
-            int nt = 0;
-            for (size_t s = 0; s < RS_COUNT(scenes); s++) {
-                char *sp = scene_path(scenes[s]);
-                char tag[64];
-                snprintf(tag, sizeof tag, "tri-%zu-%s", s, backends[be]);
-                cJSON *r = run_once(&b, seed, backends[be], sp, 512, tag);
-                char label[128];
-                snprintf(label, sizeof label, "%s (%.0f tris) %s", scenes[s],
-                         r ? cJSON_GetNumberValue(cJSON_GetObjectItem(r, "triangles")) : 0.0, backends[be]);
-                md_run_row(&b, label, r);
-                cJSON_AddItemToArray(runs, json_run_entry(r, backends[be], scenes[s], 512, "seed"));
-                if (r) {
-                    tx[nt] = cJSON_GetNumberValue(cJSON_GetObjectItem(r, "triangles"));
-                    ty[nt++] = pass_ms(r, "rsm") + pass_ms(r, "gbuffer");
-                }
-                cJSON_Delete(r);
-                free(sp);
-            }
-            if (nt >= 2) {
-                double a, k, res = fit_line(tx, ty, nt, &a, &k);
-                rs_buf_printf(
-                    &b.md,
-                    "| fit %s (rsm+gbuffer): %.2f ms + %.3f ms/100K tris (residual %.1f%%) | | | | | | |\n",
-                    backends[be], a, k * 1e5, res * 100);
-            }
+typedef struct bench_args {
+    int quick, gen_only;
+    const char *dir;
+} bench_args;
+
+static int parse_args(int argc, char **argv, bench_args *a)
+{
+    a->quick = a->gen_only = 0;
+    a->dir = "build/bench";
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--quick"))
+            a->quick = 1;
+        else if (!strcmp(argv[i], "--gen-only"))
+            a->gen_only = 1;
+        else if (!strcmp(argv[i], "-o") && i + 1 < argc)
+            a->dir = argv[++i];
+        else {
+            rs_error("bench: unknown argument '%s' (want --quick, --gen-only, -o DIR)", argv[i]);
+            return RS_ERR;
         }
-        rs_buf_puts(&b.md, "\n");
+    }
+    return RS_OK;
+}
+
+/* Own executable, output and scratch folders, the JSON root and the
+ * bench.md preamble. */
+static int bench_init(bench_ctx *b, const bench_args *a)
+{
+    ssize_t n = readlink("/proc/self/exe", b->self, sizeof b->self - 1);
+    if (n <= 0) {
+        rs_error("bench: cannot find own executable");
+        return RS_ERR;
+    }
+    b->self[n] = 0;
+    b->quick = a->quick;
+    b->frames = b->quick ? 5 : 7;
+    b->dir = rs_strdup(a->dir);
+    if (rs_mkdir_p(b->dir) != RS_OK)
+        return RS_ERR;
+    b->work = rs_path_join(b->dir, "work");
+    rs_remove_tree(b->work);
+    if (rs_mkdir_p(b->work) != RS_OK)
+        return RS_ERR;
+    b->root = cJSON_CreateObject();
+    cJSON_AddStringToObject(b->root, "rsmc_version", RS_VERSION);
+    cJSON_AddNumberToObject(b->root, "cores", (double)sysconf(_SC_NPROCESSORS_ONLN));
+    cJSON_AddBoolToObject(b->root, "quick", b->quick);
+    cJSON_AddNumberToObject(b->root, "frames_per_run", b->frames);
+    rs_buf_printf(&b->md,
+                  "# rsmc bench%s\n\nMachine: %ld cores. Every per-pass figure is the median of %d frames "
+                  "after one warm-up frame (GPU timer queries / timestamps), in milliseconds.\n\n",
+                  b->quick ? " --quick" : "", sysconf(_SC_NPROCESSORS_ONLN), b->frames);
+    return RS_OK;
+}
+
+/* The runs: the dynamic and rgba16f-position variants, then every table. */
+static int bench_runs(bench_ctx *b)
+{
+    static const char *const dyn_args[] = {"--mode", "dynamic", NULL};
+    static const char *const half_args[] = {"--set", "attachments.position=rgba16f", NULL};
+    if (!(b->dyn = gen_variant(b, "dynamic", dyn_args)) || !(b->half = gen_variant(b, "position-rgba16f", half_args)))
+        return RS_ERR;
+    b->runs = cJSON_AddArrayToObject(b->root, "runs");
+    char *cornell = scene_path("cornell-box/cornell.ini");
+    const int sz = b->quick ? 64 : 512, rounds = b->quick ? 1 : AB_MAX_ROUNDS;
+    bench_sizes(b, cornell);
+    bench_baked(b, cornell, sz, rounds);
+    bench_formats(b, cornell, sz, rounds);
+    if (!b->quick) {
+        bench_samples(b, cornell);
+        bench_triangles(b);
     }
     free(cornell);
-    cJSON_AddNumberToObject(b.root, "peak_rss_kb", (double)b.peak_rss_kb);
-write:
-    if (devmd.data)
-        rs_buf_puts(&b.md, devmd.data);
-    rs_buf_printf(&b.md, "Peak RSS of any child process: %.1f MiB.\n", b.peak_rss_kb / 1024.0);
+    cJSON_AddNumberToObject(b->root, "peak_rss_kb", (double)b->peak_rss_kb);
+    return RS_OK;
+}
 
-    char *jp = rs_path_join(b.dir, "bench.json"), *mp = rs_path_join(b.dir, "bench.md");
-    char *txt = cJSON_Print(b.root);
-    rc = rs_write_file_atomic(jp, txt, strlen(txt)) == RS_OK &&
-                 rs_write_file_atomic(mp, b.md.data, b.md.len) == RS_OK
-             ? 0
-             : RS_EXIT_BAD_INPUT;
+static int bench_write(bench_ctx *b)
+{
+    if (b->devmd.data)
+        rs_buf_puts(&b->md, b->devmd.data);
+    rs_buf_printf(&b->md, "Peak RSS of any child process: %.1f MiB.\n", b->peak_rss_kb / 1024.0);
+    char *jp = rs_path_join(b->dir, "bench.json"), *mp = rs_path_join(b->dir, "bench.md");
+    char *txt = cJSON_Print(b->root);
+    int rc = rs_write_file_atomic(jp, txt, strlen(txt)) == RS_OK &&
+                     rs_write_file_atomic(mp, b->md.data, b->md.len) == RS_OK
+                 ? RS_OK
+                 : RS_ERR;
     free(txt);
-    if (rc == 0)
+    if (rc == RS_OK)
         printf("bench: wrote %s and %s\n", jp, mp);
     free(jp);
     free(mp);
-out:
-    free(seed);
-    free(dyn);
-    free(half);
-    cJSON_Delete(b.root);
-    rs_buf_free(&b.md);
-    rs_buf_free(&devmd);
-    if (rc == 0)
-        rs_remove_tree(b.work);
-    free(b.work);
-    free(b.dir);
+    return rc;
+}
+
+/* The scratch folder goes only after a complete bench (its bench.log
+ * explains a failed one). */
+static void bench_free(bench_ctx *b, int ok)
+{
+    free(b->seed);
+    free(b->dyn);
+    free(b->half);
+    cJSON_Delete(b->root);
+    rs_buf_free(&b->md);
+    rs_buf_free(&b->devmd);
+    if (ok && b->work)
+        rs_remove_tree(b->work);
+    free(b->work);
+    free(b->dir);
+}
+
+int bench_main(int argc, char **argv)
+{
+    bench_args a;
+    if (parse_args(argc, argv, &a) != RS_OK)
+        return RS_EXIT_BAD_INPUT;
+    bench_ctx b;
+    memset(&b, 0, sizeof b);
+    int rc = RS_EXIT_BAD_INPUT;
+    if (bench_init(&b, &a) != RS_OK || bench_gen(&b) != RS_OK)
+        goto done;
+    if (!a.gen_only && bench_runs(&b) != RS_OK)
+        goto done;
+    rc = bench_write(&b) == RS_OK ? 0 : RS_EXIT_BAD_INPUT;
+done:
+    bench_free(&b, rc == 0);
     return rc;
 }
