@@ -419,17 +419,34 @@ static int vec_ok(const float v[3])
     return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
 }
 
-int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
+/* Two steps: read and validate, check the faces, then post-process.
+ * assimp's triangulation asserts (abort()) on a face without indices, which
+ * its PLY reader accepts ("0" as a face's list count, found by
+ * tests/fuzz/fuzz_model), so such files are refused before it runs. */
+static int faces_have_indices(const struct aiScene *ai, const char *path)
 {
-    copy_str(s->model_path, sizeof s->model_path, o->path);
-    char ext[16];
-    rs_extension(o->path, ext, sizeof ext);
-    if (strcmp(ext, "ply") == 0) {
-        const char *why = ply_check(o->path);
-        if (why) {
-            rs_error("%s: cannot load: %s", o->path, why);
-            return RS_ERR;
+    for (unsigned i = 0; i < ai->mNumMeshes; i++) {
+        const struct aiMesh *m = ai->mMeshes[i];
+        for (unsigned f = 0; m && f < m->mNumFaces; f++) {
+            if (m->mFaces[f].mNumIndices == 0 || !m->mFaces[f].mIndices) {
+                rs_error("%s: cannot load: mesh %u face %u has no vertex indices", path, i, f);
+                return 0;
+            }
         }
+    }
+    return 1;
+}
+
+/* The post-processed assimp scene of PATH (aiReleaseImport), or NULL after
+ * one error line. */
+static const struct aiScene *import_model(const char *path)
+{
+    char ext[16];
+    rs_extension(path, ext, sizeof ext);
+    const char *why = strcmp(ext, "ply") == 0 ? ply_check(path) : NULL;
+    if (why) {
+        rs_error("%s: cannot load: %s", path, why);
+        return NULL;
     }
     unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
                      aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
@@ -438,38 +455,50 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
      * their hard edges (assimp's default, 175, rounds a cube into a ball). */
     struct aiPropertyStore *props = aiCreatePropertyStore();
     aiSetImportPropertyFloat(props, AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
-    /* Two steps: read and validate, check the faces, then post-process.
-     * assimp's triangulation asserts (abort()) on a face without indices,
-     * which its PLY reader accepts ("0" as a face's list count, found by
-     * tests/fuzz/fuzz_model), so such files are refused before it runs. */
-    const struct aiScene *ai =
-        aiImportFileExWithProperties(o->path, aiProcess_ValidateDataStructure, NULL, props);
+    const struct aiScene *ai = aiImportFileExWithProperties(path, aiProcess_ValidateDataStructure, NULL, props);
     aiReleasePropertyStore(props);
     if (!ai) {
-        rs_error("%s: cannot load: %s", o->path, aiGetErrorString());
-        return RS_ERR;
+        rs_error("%s: cannot load: %s", path, aiGetErrorString());
+        return NULL;
     }
-    for (unsigned i = 0; i < ai->mNumMeshes; i++) {
-        const struct aiMesh *m = ai->mMeshes[i];
-        for (unsigned f = 0; m && f < m->mNumFaces; f++) {
-            if (m->mFaces[f].mNumIndices == 0 || !m->mFaces[f].mIndices) {
-                rs_error("%s: cannot load: mesh %u face %u has no vertex indices", o->path, i, f);
-                aiReleaseImport(ai);
-                return RS_ERR;
-            }
-        }
+    if (!faces_have_indices(ai, path)) {
+        aiReleaseImport(ai);
+        return NULL;
     }
     ai = aiApplyPostProcessing(ai, flags); /* frees the scene when it fails */
     if (!ai) {
-        rs_error("%s: cannot load: %s", o->path, aiGetErrorString());
-        return RS_ERR;
+        rs_error("%s: cannot load: %s", path, aiGetErrorString());
+        return NULL;
     }
     if (!ai->mRootNode) {
         aiReleaseImport(ai);
-        rs_error("%s: no triangles", o->path);
-        return RS_ERR;
+        rs_error("%s: no triangles", path);
+        return NULL;
     }
+    return ai;
+}
 
+/* What one load owns until it is done (model_free). */
+typedef struct model_load {
+    const struct aiScene *ai;
+    int *hidden;          /* per assimp mesh: left out by hide */
+    unsigned char *bad_n; /* per emitted vertex: no usable normal in the file */
+    char *model_dir;
+} model_load;
+
+static void model_free(model_load *ml)
+{
+    if (ml->ai)
+        aiReleaseImport(ml->ai);
+    free(ml->hidden);
+    free(ml->bad_n);
+    free(ml->model_dir);
+}
+
+/* The meshes [model] hide leaves out, by node, mesh or material name; a hide
+ * name that matches nothing is worth a warning. */
+static int *hidden_meshes(const struct aiScene *ai, const rs_model_opts *o)
+{
     unsigned nm = ai->mNumMeshes;
     int *hidden = rs_calloc(nm ? nm : 1, sizeof *hidden);
     int *used = rs_calloc(o->n_hide ? o->n_hide : 1, sizeof *used);
@@ -486,17 +515,23 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
         if (!used[i])
             rs_warn("%s: hide = %s matches no mesh, node or material", o->path, o->hide[i]);
     free(used);
+    return hidden;
+}
 
-    /* Count what we may emit, to size the arrays once. */
+/* Counts what we may emit and sizes the arrays once; counts the hidden
+ * triangles. Error when nothing (or too much) is left. */
+static int size_arrays(rs_scene *s, model_load *ml, const char *path)
+{
+    const struct aiScene *ai = ml->ai;
     size_t max_v = 0, max_i = 0;
-    for (unsigned i = 0; i < nm; i++) {
+    for (unsigned i = 0; i < ai->mNumMeshes; i++) {
         const struct aiMesh *m = ai->mMeshes[i];
         if (!(m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || m->mMaterialIndex >= ai->mNumMaterials)
             continue;
         size_t tris = 0;
         for (unsigned f = 0; f < m->mNumFaces; f++)
             tris += m->mFaces[f].mNumIndices == 3;
-        if (hidden[i]) {
+        if (ml->hidden[i]) {
             s->n_hidden_tris += (uint32_t)tris;
             continue;
         }
@@ -504,9 +539,7 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
         max_i += tris * 3;
     }
     if (max_i == 0 || max_v > UINT32_MAX || max_i > UINT32_MAX) {
-        free(hidden);
-        aiReleaseImport(ai);
-        rs_error("%s: no triangles%s", o->path,
+        rs_error("%s: no triangles%s", path,
                  max_i              ? " (too many)"
                  : s->n_hidden_tris ? " left after hide"
                                     : "");
@@ -514,101 +547,117 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
     }
     s->verts = rs_malloc(max_v * sizeof *s->verts);
     s->indices = rs_malloc(max_i * sizeof *s->indices);
-    unsigned char *bad_n = rs_calloc(max_v, 1);
-    char *model_dir = rs_dirname(o->path);
-    float scale = o->scale;
+    ml->bad_n = rs_calloc(max_v, 1);
+    return RS_OK;
+}
 
+/* Vertex V of mesh M in world space; a normal that cannot be normalized is
+ * zeroed and marked in BAD_N for the face-normal fallback. */
+static void emit_vertex(const rs_model_opts *o, const struct aiMesh *m, unsigned v, rs_vertex *out,
+                        unsigned char *bad_n)
+{
+    to_world(o, &m->mVertices[v], o->scale, out->pos);
+    int nok = 0;
+    if (m->mNormals) {
+        to_world(o, &m->mNormals[v], 1.0f, out->normal);
+        double l = sqrt((double)out->normal[0] * out->normal[0] + (double)out->normal[1] * out->normal[1] +
+                        (double)out->normal[2] * out->normal[2]);
+        if (isfinite(l) && l > 1e-20) {
+            for (int k = 0; k < 3; k++)
+                out->normal[k] = (float)(out->normal[k] / l);
+            nok = 1;
+        }
+    }
+    if (!nok) {
+        *bad_n = 1;
+        out->normal[0] = out->normal[1] = out->normal[2] = 0.0f;
+    }
+    out->uv[0] = out->uv[1] = 0.0f;
+    if (m->mTextureCoords[0]) {
+        out->uv[0] = m->mTextureCoords[0][v].x;
+        out->uv[1] = m->mTextureCoords[0][v].y;
+        if (!isfinite(out->uv[0]) || !isfinite(out->uv[1]))
+            out->uv[0] = out->uv[1] = 0.0f;
+    }
+}
+
+/* Face FC of a mesh whose vertices start at BASE: kept unless its indices
+ * are out of range or it is degenerate; adds its area-weighted normal to
+ * its vertices without a usable normal. */
+static void emit_face(rs_scene *s, const struct aiFace *fc, unsigned n_verts, uint32_t base,
+                      const unsigned char *bad_n)
+{
+    uint32_t t[3];
+    int ok = 1;
+    for (int k = 0; k < 3; k++) {
+        ok &= fc->mIndices[k] < n_verts;
+        t[k] = base + fc->mIndices[k];
+    }
+    const float *p0 = ok ? s->verts[t[0]].pos : NULL, *p1 = ok ? s->verts[t[1]].pos : NULL,
+                *p2 = ok ? s->verts[t[2]].pos : NULL;
+    if (!ok || !vec_ok(p0) || !vec_ok(p1) || !vec_ok(p2)) {
+        s->n_degenerate++;
+        return;
+    }
+    double e1[3], e2[3], c[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)p1[k] - p0[k];
+        e2[k] = (double)p2[k] - p0[k];
+    }
+    c[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    c[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    c[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    if (c[0] == 0.0 && c[1] == 0.0 && c[2] == 0.0) {
+        s->n_degenerate++;
+        return;
+    }
+    for (int k = 0; k < 3; k++)
+        if (bad_n[t[k]])
+            for (int j = 0; j < 3; j++)
+                s->verts[t[k]].normal[j] += (float)c[j];
+    memcpy(&s->indices[s->n_indices], t, sizeof t);
+    s->n_indices += 3;
+}
+
+static void emit_mesh(rs_scene *s, const rs_model_opts *o, const struct aiMesh *m, unsigned char *bad_n)
+{
+    uint32_t base = s->n_verts;
+    for (unsigned v = 0; v < m->mNumVertices; v++)
+        emit_vertex(o, m, v, &s->verts[base + v], &bad_n[base + v]);
+    s->n_verts += m->mNumVertices;
+    for (unsigned f = 0; f < m->mNumFaces; f++)
+        if (m->mFaces[f].mNumIndices == 3)
+            emit_face(s, &m->mFaces[f], m->mNumVertices, base, bad_n);
+}
+
+/* Materials in ascending assimp index, each one draw of its visible
+ * triangle meshes (in ascending index); a material without triangles is
+ * left out. */
+static void emit_materials(rs_scene *s, const rs_model_opts *o, model_load *ml)
+{
+    const struct aiScene *ai = ml->ai;
     for (unsigned mat = 0; mat < ai->mNumMaterials; mat++) {
         uint32_t first = s->n_indices;
-        for (unsigned i = 0; i < nm; i++) {
+        for (unsigned i = 0; i < ai->mNumMeshes; i++) {
             const struct aiMesh *m = ai->mMeshes[i];
-            if (hidden[i] || m->mMaterialIndex != mat || !(m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE))
-                continue;
-            uint32_t base = s->n_verts;
-            for (unsigned v = 0; v < m->mNumVertices; v++) {
-                rs_vertex *out = &s->verts[base + v];
-                to_world(o, &m->mVertices[v], scale, out->pos);
-                int nok = 0;
-                if (m->mNormals) {
-                    to_world(o, &m->mNormals[v], 1.0f, out->normal);
-                    double l = sqrt((double)out->normal[0] * out->normal[0] +
-                                    (double)out->normal[1] * out->normal[1] +
-                                    (double)out->normal[2] * out->normal[2]);
-                    if (isfinite(l) && l > 1e-20) {
-                        for (int k = 0; k < 3; k++)
-                            out->normal[k] = (float)(out->normal[k] / l);
-                        nok = 1;
-                    }
-                }
-                if (!nok) {
-                    bad_n[base + v] = 1;
-                    out->normal[0] = out->normal[1] = out->normal[2] = 0.0f;
-                }
-                if (m->mTextureCoords[0]) {
-                    out->uv[0] = m->mTextureCoords[0][v].x;
-                    out->uv[1] = m->mTextureCoords[0][v].y;
-                    if (!isfinite(out->uv[0]) || !isfinite(out->uv[1]))
-                        out->uv[0] = out->uv[1] = 0.0f;
-                } else {
-                    out->uv[0] = out->uv[1] = 0.0f;
-                }
-            }
-            s->n_verts += m->mNumVertices;
-            for (unsigned f = 0; f < m->mNumFaces; f++) {
-                const struct aiFace *fc = &m->mFaces[f];
-                if (fc->mNumIndices != 3)
-                    continue;
-                uint32_t t[3];
-                int ok = 1;
-                for (int k = 0; k < 3; k++) {
-                    ok &= fc->mIndices[k] < m->mNumVertices;
-                    t[k] = base + fc->mIndices[k];
-                }
-                if (!ok) {
-                    s->n_degenerate++;
-                    continue;
-                }
-                const float *p0 = s->verts[t[0]].pos, *p1 = s->verts[t[1]].pos, *p2 = s->verts[t[2]].pos;
-                if (!vec_ok(p0) || !vec_ok(p1) || !vec_ok(p2)) {
-                    s->n_degenerate++;
-                    continue;
-                }
-                double e1[3], e2[3], c[3];
-                for (int k = 0; k < 3; k++) {
-                    e1[k] = (double)p1[k] - p0[k];
-                    e2[k] = (double)p2[k] - p0[k];
-                }
-                c[0] = e1[1] * e2[2] - e1[2] * e2[1];
-                c[1] = e1[2] * e2[0] - e1[0] * e2[2];
-                c[2] = e1[0] * e2[1] - e1[1] * e2[0];
-                if (c[0] == 0.0 && c[1] == 0.0 && c[2] == 0.0) {
-                    s->n_degenerate++;
-                    continue;
-                }
-                /* vertices without a usable normal take the area-weighted
-                 * sum of their faces' normals */
-                for (int k = 0; k < 3; k++) {
-                    if (bad_n[t[k]])
-                        for (int j = 0; j < 3; j++)
-                            s->verts[t[k]].normal[j] += (float)c[j];
-                }
-                memcpy(&s->indices[s->n_indices], t, sizeof t);
-                s->n_indices += 3;
-            }
+            if (!ml->hidden[i] && m->mMaterialIndex == mat && (m->mPrimitiveTypes & aiPrimitiveType_TRIANGLE))
+                emit_mesh(s, o, m, ml->bad_n);
         }
         if (s->n_indices > first) {
             s->draws = rs_realloc(s->draws, sizeof *s->draws * (s->n_draws + 1));
             s->mats = rs_realloc(s->mats, sizeof *s->mats * (s->n_mats + 1));
-            fill_material(s, ai, ai->mMaterials[mat], model_dir, &s->mats[s->n_mats]);
+            fill_material(s, ai, ai->mMaterials[mat], ml->model_dir, &s->mats[s->n_mats]);
             s->draws[s->n_draws] = (rs_draw){first, s->n_indices - first, s->n_mats};
             s->n_draws++;
             s->n_mats++;
         }
     }
-    free(model_dir);
-    free(hidden);
-    aiReleaseImport(ai);
+}
 
+/* Vertices without a normal in the file now hold the sum of their faces'
+ * normals; normalized, or up (+y) where that sum is zero. */
+static void fix_normals(rs_scene *s, const unsigned char *bad_n)
+{
     for (uint32_t v = 0; v < s->n_verts; v++) {
         if (!bad_n[v])
             continue;
@@ -620,11 +669,15 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
             n[2] = 0.0f;
         }
     }
-    free(bad_n);
+}
 
+/* Bounding box, centre and radius of the kept triangles; error when no
+ * triangle is left or the box is empty. */
+static int scene_bounds(rs_scene *s, const char *path)
+{
     if (s->n_indices == 0) {
-        rs_error("%s: no triangles (all %u degenerate)", o->path, s->n_degenerate);
-        return RS_ERR; /* the caller frees the arrays */
+        rs_error("%s: no triangles (all %u degenerate)", path, s->n_degenerate);
+        return RS_ERR;
     }
     for (int k = 0; k < 3; k++) {
         s->bmin[k] = INFINITY;
@@ -647,8 +700,29 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
     }
     s->radius = (float)(0.5 * sqrt(d2));
     if (!(s->radius > 0.0f) || !isfinite(s->radius)) {
-        rs_error("%s: no triangles (bounding box is empty)", o->path);
+        rs_error("%s: no triangles (bounding box is empty)", path);
         return RS_ERR;
     }
     return RS_OK;
+}
+
+/* Parse (assimp), select (hide), size, emit, then validate (normals and
+ * bounds). On error the caller frees what S holds. */
+int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
+{
+    copy_str(s->model_path, sizeof s->model_path, o->path);
+    model_load ml = {0};
+    int rc = RS_ERR;
+    if (!(ml.ai = import_model(o->path)))
+        goto done;
+    ml.hidden = hidden_meshes(ml.ai, o);
+    if (size_arrays(s, &ml, o->path) != RS_OK)
+        goto done;
+    ml.model_dir = rs_dirname(o->path);
+    emit_materials(s, o, &ml);
+    fix_normals(s, ml.bad_n);
+    rc = scene_bounds(s, o->path);
+done:
+    model_free(&ml);
+    return rc;
 }
