@@ -24,6 +24,21 @@ for r in af:
 # 64 x 64 screen and on the 1024 x 1024 RSM of the seed variant
 assert af[0]["attachment_bytes"] - af[1]["attachment_bytes"] == 8 * (64 * 64 + 1024 * 1024), af
 PY
+# the per-pass columns are the generated manifest's passes, in its order
+check_exit "gen of the seed variant for its pass list" 0 "$RSMC" gen --preset seed -o "$T/sh"
+check "per-pass tables list every pass of the manifest" python3 - "$T/sh/manifest.json" "$T/b/bench.json" "$T/b/bench.md" <<'PY'
+import json, sys
+passes = [p["name"] for p in json.load(open(sys.argv[1]))["passes"]]
+j = json.load(open(sys.argv[2]))
+for r in j["runs"] + j["attachment_formats"]:
+    assert list(r["pass_ms_median"]) == passes, (r, passes)
+for e in j["baked_vs_dynamic"]:
+    assert list(e["speedup_dynamic_over_baked"]) == passes, (e, passes)
+md = open(sys.argv[3]).read()
+head = "| backend, size | " + " | ".join(passes) + " | frame |"
+assert head in md, head
+assert "seed variant: %d passes x 2 stages" % len(passes) in md
+PY
 check "bench.md has the tables" grep -q "Baked vs --mode dynamic" "$T/b/bench.md"
 check "bench leaves no work folder" test ! -e "$T/b/work"
 check_exit "bench rejects unknown flags" 2 "$RSMC" bench --bogus
