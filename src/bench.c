@@ -216,7 +216,8 @@ static double baseline_stage(bench_ctx *b, const char *shaders, const char *pass
         int rc = spawn_wait(b, all[k], log, &t);
         total += t;
         if (rc != 0) { /* a baseline that fails is no baseline */
-            rs_warn("bench: baseline %s failed on %s (exit %d), see %s/bench.log", all[k][0], src, rc, b->work);
+            rs_warn("bench: baseline %s failed on %s (exit %d), see %s/bench.log", all[k][0], src, rc,
+                    b->work);
             total = -1;
             break;
         }
@@ -605,8 +606,8 @@ static void size_fit(bench_ctx *b, cJSON *fits, int be, const double *px, const 
     cJSON_AddNumberToObject(f, "relative_rms_residual", res);
     cJSON_AddItemToArray(fits, f);
     char text[160];
-    snprintf(text, sizeof text, "fit %s: %.2f ms + %.2f ms/Mpixel (residual %.1f%%)", backends[be], a, k * 1e6,
-             res * 100);
+    snprintf(text, sizeof text, "fit %s: %.2f ms + %.2f ms/Mpixel (residual %.1f%%)", backends[be], a,
+             k * 1e6, res * 100);
     md_note_row(b, text, NULL, NULL);
 }
 
@@ -637,7 +638,8 @@ static void bench_sizes(bench_ctx *b, const char *cornell)
             char label[64];
             snprintf(label, sizeof label, "%s %dx%d", backends[be], sizes[s], sizes[s]);
             md_run_row(b, label, r);
-            cJSON_AddItemToArray(b->runs, json_run_entry(b, r, backends[be], "cornell-box", sizes[s], "seed"));
+            cJSON_AddItemToArray(b->runs,
+                                 json_run_entry(b, r, backends[be], "cornell-box", sizes[s], "seed"));
             if (r) {
                 px[np] = (double)sizes[s] * sizes[s];
                 ms[np++] = frame_ms(r);
@@ -778,7 +780,8 @@ static void bench_samples(bench_ctx *b, const char *cornell)
                           measures[i].pass[0]);
             first = 0;
         }
-    rs_buf_puts(&b->md, ", 512x512, gl and vk\n\n| parameter | value | gl ms | vk ms |\n|---|---:|---:|---:|\n");
+    rs_buf_puts(&b->md,
+                ", 512x512, gl and vk\n\n| parameter | value | gl ms | vk ms |\n|---|---:|---:|---:|\n");
     cJSON *sj = cJSON_AddArrayToObject(b->root, "samples");
     for (size_t i = 0; i < RS_COUNT(measures); i++) {
         const bench_measure *m = &measures[i];
@@ -796,7 +799,8 @@ static void bench_samples(bench_ctx *b, const char *cornell)
 /* 4. The scene passes' cost against the triangle count. */
 static void bench_triangles(bench_ctx *b)
 {
-    static const char *scenes[] = {"cornell-box/cornell.ini", "bunny.ini", "bunny-144k.ini", "conference.ini"};
+    static const char *scenes[] = {"cornell-box/cornell.ini", "bunny.ini", "bunny-144k.ini",
+                                   "conference.ini"};
     const bench_measure *m = measure_of(M_TRIANGLES);
     rs_buf_puts(&b->md, "## Cost vs triangles (512x512, seed variant)\n\n");
     const int fit = !measure_missing(b, m);
@@ -894,7 +898,8 @@ static int bench_runs(bench_ctx *b)
 {
     static const char *const dyn_args[] = {"--mode", "dynamic", NULL};
     static const char *const half_args[] = {"--set", "attachments.position=rgba16f", NULL};
-    if (!(b->dyn = gen_variant(b, "dynamic", dyn_args)) || !(b->half = gen_variant(b, "position-rgba16f", half_args)))
+    if (!(b->dyn = gen_variant(b, "dynamic", dyn_args)) ||
+        !(b->half = gen_variant(b, "position-rgba16f", half_args)))
         return RS_ERR;
     b->runs = cJSON_AddArrayToObject(b->root, "runs");
     char *cornell = scene_path("cornell-box/cornell.ini");

@@ -407,12 +407,18 @@ typedef struct ref_sampler {
 
 #define IN_FIELD(f) offsetof(rs_ref_inputs, f)
 static const ref_sampler ref_samplers[] = {
-    {"g_position", 4, IN_FIELD(g_position)}, {"g_normal", 4, IN_FIELD(g_normal)},
-    {"g_albedo", 4, IN_FIELD(g_albedo)},     {"g_lightpos", 4, IN_FIELD(g_lightpos)},
-    {"g_emissive", 4, IN_FIELD(g_emissive)}, {"g_depth", 1, IN_FIELD(g_depth)},
-    {"rsm_position", 4, IN_FIELD(r_position)}, {"rsm_normal", 4, IN_FIELD(r_normal)},
-    {"rsm_flux", 4, IN_FIELD(r_flux)},       {"rsm_depth", 1, IN_FIELD(r_depth)},
-    {"ssao_ao", 1, IN_FIELD(ssao)},          {"blur_ao", 1, IN_FIELD(ao)},
+    {"g_position", 4, IN_FIELD(g_position)},
+    {"g_normal", 4, IN_FIELD(g_normal)},
+    {"g_albedo", 4, IN_FIELD(g_albedo)},
+    {"g_lightpos", 4, IN_FIELD(g_lightpos)},
+    {"g_emissive", 4, IN_FIELD(g_emissive)},
+    {"g_depth", 1, IN_FIELD(g_depth)},
+    {"rsm_position", 4, IN_FIELD(r_position)},
+    {"rsm_normal", 4, IN_FIELD(r_normal)},
+    {"rsm_flux", 4, IN_FIELD(r_flux)},
+    {"rsm_depth", 1, IN_FIELD(r_depth)},
+    {"ssao_ao", 1, IN_FIELD(ssao)},
+    {"blur_ao", 1, IN_FIELD(ao)},
 };
 enum { N_SAMPLERS = (int)RS_COUNT(ref_samplers), N_SIZE_KINDS = RT_SIZE_SCREEN_QUARTER + 1 };
 
@@ -603,8 +609,8 @@ typedef struct ref_state {
     int have_m;
     rs_scene sc;
     int have_sc;
-    const ref_impl *impl[RT_MAX_PASSES]; /* per manifest pass; NULL: no CPU implementation */
-    unsigned need[RT_MAX_PASSES];        /* per pass, a bit per output the CPU reference reads */
+    const ref_impl *impl[RT_MAX_PASSES];             /* per manifest pass; NULL: no CPU implementation */
+    unsigned need[RT_MAX_PASSES];                    /* per pass, a bit per output the CPU reference reads */
     float *layer[RT_MAX_PASSES][RT_MAX_ATTACHMENTS]; /* memory-order copies of those outputs */
     int bound[N_SAMPLERS][2];                        /* (pass, output) of each sampler, or -1 */
     int size_w[N_SIZE_KINDS], size_h[N_SIZE_KINDS];  /* the run's extent of each pass size kind */
@@ -731,9 +737,9 @@ static int load_layers(ref_state *s)
             if (!(s->need[p] & (1u << a)))
                 continue;
             const rt_attachment_desc *ad = &pd->outputs[a];
-            s->layer[p][a] = take_layer(s->run, pd->name, exr[p], n_exr[p], ad->name,
-                                        rt_format_channels(ad->format), &s->size_w[pd->size],
-                                        &s->size_h[pd->size]);
+            s->layer[p][a] =
+                take_layer(s->run, pd->name, exr[p], n_exr[p], ad->name, rt_format_channels(ad->format),
+                           &s->size_w[pd->size], &s->size_h[pd->size]);
             rc = s->layer[p][a] ? RS_OK : RS_ERR;
         }
     }
@@ -772,8 +778,8 @@ static int check_sizes(const ref_state *s)
     }
     int rp = pass_of_size(s, RT_SIZE_RSM);
     if (rp >= 0 && (rw != s->size_h[RT_SIZE_RSM] || rw != s->m.params.rsm_size)) {
-        rs_error("%s/%s.exr: size %dx%d, want rsm.size=%d of %s/manifest.json", s->run, s->m.passes[rp].name, rw,
-                 s->size_h[RT_SIZE_RSM], s->m.params.rsm_size, s->shaders);
+        rs_error("%s/%s.exr: size %dx%d, want rsm.size=%d of %s/manifest.json", s->run, s->m.passes[rp].name,
+                 rw, s->size_h[RT_SIZE_RSM], s->m.params.rsm_size, s->shaders);
         return RS_ERR;
     }
     return RS_OK;

@@ -455,7 +455,8 @@ static const struct aiScene *import_model(const char *path)
      * their hard edges (assimp's default, 175, rounds a cube into a ball). */
     struct aiPropertyStore *props = aiCreatePropertyStore();
     aiSetImportPropertyFloat(props, AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 60.0f);
-    const struct aiScene *ai = aiImportFileExWithProperties(path, aiProcess_ValidateDataStructure, NULL, props);
+    const struct aiScene *ai =
+        aiImportFileExWithProperties(path, aiProcess_ValidateDataStructure, NULL, props);
     aiReleasePropertyStore(props);
     if (!ai) {
         rs_error("%s: cannot load: %s", path, aiGetErrorString());
