@@ -89,7 +89,7 @@ uint8_t rs_srgb8(float x)
     return to8((float)v);
 }
 
-typedef enum { PV_COLOR, PV_CLAMP_SRGB, PV_POSITION, PV_NORMAL, PV_DEPTH, PV_GREY, PV_LIGHTPOS } pv_kind;
+typedef enum { PV_COLOR, PV_CLAMP_SRGB, PV_DISPLAY, PV_POSITION, PV_NORMAL, PV_DEPTH, PV_GREY, PV_LIGHTPOS } pv_kind;
 
 static pv_kind kind_of(const char *s)
 {
@@ -100,6 +100,7 @@ static pv_kind kind_of(const char *s)
         {"lightpos", PV_LIGHTPOS},   {"position", PV_POSITION}, {"normal", PV_NORMAL},
         {"depth", PV_DEPTH},         {"albedo", PV_CLAMP_SRGB}, {"flux", PV_CLAMP_SRGB},
         {"emissive", PV_CLAMP_SRGB}, {"color", PV_COLOR},       {"ao", PV_GREY},
+        {"display", PV_DISPLAY},
     };
     for (size_t i = 0; i < RS_COUNT(table); i++)
         if (strstr(s, table[i].key))
@@ -225,6 +226,10 @@ void rs_preview(const rs_layer *l, const char *kind, uint8_t *out)
         case PV_CLAMP_SRGB:
             for (int c = 0; c < 3; c++)
                 o[c] = rs_srgb8(v[c]);
+            break;
+        case PV_DISPLAY: /* already encoded for a display (a tonemap pass's rgba8) */
+            for (int c = 0; c < 3; c++)
+                o[c] = to8(v[c]);
             break;
         case PV_NORMAL:
             if (v[0] == 0.0f && v[1] == 0.0f && v[2] == 0.0f) {

@@ -69,7 +69,8 @@ int rs_png_read(const char *path, int *w, int *h, int *comps, uint8_t **pixels);
  *   "color"/other: Reinhard x/(1+x) per channel, sRGB encode
  * 1-channel layers repeat the value on r, g, b. NaN pixels are magenta.
  * KIND chooses; NULL picks by layer name (substring, in the order
- * lightpos, position, normal, depth, albedo, flux, emissive, color, ao). */
+ * lightpos, position, normal, depth, albedo, flux, emissive, color, ao,
+ * display; "display" is already display-encoded and is written as is). */
 void rs_preview(const rs_layer *l, const char *kind, uint8_t *out);
 
 /* The overview sheet: N panels (the pass table's "overview" entries; by
