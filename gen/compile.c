@@ -363,15 +363,38 @@ typedef struct stage_ctx {
     const rs_bake *b;
     const gen_pass_info *pi;
     gen_target target;
-    int uses_params; /* set when the template asks for @PARAMS_BLOCK@ */
+    rs_buf asked; /* the placeholders the template asked for, "NAME " each */
 } stage_ctx;
 
 static char *resolve_placeholder(const char *name, void *user)
 {
     stage_ctx *c = user;
-    if (!strcmp(name, "PARAMS_BLOCK"))
-        c->uses_params = 1;
-    return gen_subst_value(name, c->pi, c->target, c->o, c->v, c->b);
+    char *value = gen_subst_value(name, c->pi, c->target, c->o, c->v, c->b);
+    char *word = rs_sprintf(" %s ", name);
+    if (value && c->target == GEN_TARGET_GL_GLSL && !(c->asked.data && strstr(c->asked.data, word)))
+        rs_buf_printf(&c->asked, "%s%s ", c->asked.len ? "" : " ", name);
+    free(word);
+    return value;
+}
+
+static int cmp_word(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* " B A " -> "A B" into DST (sorted, so the manifest's bytes are stable). */
+static void sorted_words(const char *list, char *dst, size_t cap)
+{
+    char *copy = rs_strdup(list ? list : ""), *words[256];
+    int n = 0;
+    for (char *w = strtok(copy, " "); w && n < 256; w = strtok(NULL, " "))
+        words[n++] = w;
+    qsort(words, (size_t)n, sizeof *words, cmp_word);
+    size_t len = 0;
+    dst[0] = '\0';
+    for (int i = 0; i < n; i++)
+        len += (size_t)snprintf(dst + len, len < cap ? cap - len : 0, "%s%s", i ? " " : "", words[i]);
+    free(copy);
 }
 
 /* Specializes one stage for TARGET into OUT; the template's placeholders
@@ -410,7 +433,7 @@ static int compile_one(const gen_spec_out *so, int stage, gen_target target, int
 }
 
 static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
-                       const gen_pass_info *pi, int stage, const char *dir, gen_stage_files *f, int *uses_params)
+                       const gen_pass_info *pi, int stage, const char *dir, gen_stage_files *f)
 {
     const char *ext = stage == 0 ? "vert" : "frag";
     f->template_name = stage == 0 ? pi->vert_template : pi->frag_template;
@@ -434,8 +457,8 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
     c.target = GEN_TARGET_GL_GLSL;
     if (rc == RS_OK && o->glsl410)
         rc = specialize_stage(&c, key, stage, 410, &g410);
-    if (stage == 1)
-        *uses_params = c.uses_params;
+    sorted_words(c.asked.data, f->placeholders, sizeof f->placeholders);
+    rs_buf_free(&c.asked);
     if (rc == RS_OK)
         rc = compile_one(&gl, stage, GEN_TARGET_GL_GLSL, 450, o, key, NULL, NULL);
     if (rc == RS_OK && o->glsl410)
@@ -488,8 +511,7 @@ int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *
         return RS_ERR;
     for (int p = 0; p < o->passes->n_passes; p++)
         for (int s = 0; s < 2; s++)
-            if (write_stage(o, v, b, key, &o->passes->passes[p], s, dir, &md.stages[p][s], &md.uses_params[p]) !=
-                RS_OK)
+            if (write_stage(o, v, b, key, &o->passes->passes[p], s, dir, &md.stages[p][s]) != RS_OK)
                 return RS_ERR;
     if (o->dynamic) {
         uint8_t *blob = gen_params_blob(v, b);

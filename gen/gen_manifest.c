@@ -72,6 +72,25 @@ static const char *draw_name(rt_draw_kind k)
                                        : "fullscreen";
 }
 
+/* The words of A and B (each sorted), merged, sorted, once each. */
+static void add_words(cJSON *arr, const char *a, const char *b)
+{
+    char *all = rs_sprintf("%s %s", a, b), *words[512];
+    int n = 0;
+    for (char *w = strtok(all, " "); w && n < 512; w = strtok(NULL, " "))
+        words[n++] = w;
+    for (int i = 1; i < n; i++) /* insertion sort: a few dozen words */
+        for (int k = i; k > 0 && strcmp(words[k - 1], words[k]) > 0; k--) {
+            char *t = words[k];
+            words[k] = words[k - 1];
+            words[k - 1] = t;
+        }
+    for (int i = 0; i < n; i++)
+        if (!i || strcmp(words[i], words[i - 1]))
+            cJSON_AddItemToArray(arr, cJSON_CreateString(words[i]));
+    free(all);
+}
+
 /* Pass P of the table, resolved for the variant, as its manifest entry. */
 static cJSON *pass_json(const gen_manifest_desc *d, int p)
 {
@@ -85,7 +104,11 @@ static cJSON *pass_json(const gen_manifest_desc *d, int p)
     cJSON_AddStringToObject(o, "draw", draw_name(pi->draw));
     cJSON_AddStringToObject(o, "size", rt_size_name(size));
     cJSON_AddBoolToObject(o, "uses_material", pi->draw != RT_DRAW_FULLSCREEN);
-    cJSON_AddBoolToObject(o, "uses_params", d->dynamic && d->uses_params[p]);
+    /* the Params buffer is read by a pass whose fragment template declares it */
+    const char *frag_ph = d->stages[p][1].placeholders;
+    cJSON_AddBoolToObject(o, "uses_params", d->dynamic && rs_has_word(frag_ph, "PARAMS_BLOCK"));
+    cJSON *ph = cJSON_AddArrayToObject(o, "placeholders");
+    add_words(ph, d->stages[p][0].placeholders, d->stages[p][1].placeholders);
     cJSON *outs = cJSON_AddArrayToObject(o, "outputs");
     for (int i = 0; i < pi->n_outputs; i++) {
         rt_format f;

@@ -22,6 +22,7 @@ typedef struct gen_stage_files {
     const char *template_name;
     char glsl[64], glsl410[64], spv_vk[64], spv_gl[64];
     char hash_glsl[17], hash_glsl410[17], hash_spv_vk[17], hash_spv_gl[17];
+    char placeholders[1024]; /* those its template asked for, sorted, space-separated */
 } gen_stage_files;
 
 typedef struct gen_manifest_desc {
@@ -33,7 +34,6 @@ typedef struct gen_manifest_desc {
     const rs_bake *bake;
     const gen_pass_table *table;
     gen_stage_files stages[RT_MAX_PASSES][2]; /* [pass][0 vert, 1 frag] */
-    int uses_params[RT_MAX_PASSES];           /* its fragment template uses @PARAMS_BLOCK@ */
     char params_hash[17];
 } gen_manifest_desc;
 

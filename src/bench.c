@@ -36,22 +36,25 @@ typedef enum { M_BAKED_VS_DYNAMIC, M_SWEEP, M_TRIANGLES } measure_kind;
 
 /* The figures that time particular passes rather than every pass: what is
  * varied (a parameter of SPEC §4, the mode, or the scene) and which passes
- * are timed (their times summed). A measurement whose pass is not in the
- * manifest is skipped with a note in bench.md. */
+ * are timed (their times summed): those whose templates use the placeholder
+ * USES (the manifest's "placeholders"), or with USES NULL those that draw
+ * the scene. No pass is named here: the manifest says which passes these
+ * are. A measurement no pass of the manifest matches is skipped with a note
+ * in bench.md. */
 typedef struct bench_measure {
     measure_kind kind;
     const char *param;
-    const char *pass[2]; /* second may be NULL */
+    const char *uses;
     const char *vals[4]; /* M_SWEEP: the values, also swept by gen --sweep */
 } bench_measure;
 
 static const bench_measure measures[] = {
-    {M_BAKED_VS_DYNAMIC, "--mode dynamic", {"lighting"}, {0}},
-    {M_SWEEP, "rsm.samples", {"lighting"}, {"16", "64", "151", "400"}},
-    {M_SWEEP, "ssao.kernel", {"ssao"}, {"8", "16", "48", "128"}},
-    {M_TRIANGLES, "triangles", {"rsm", "gbuffer"}, {0}},
+    {M_BAKED_VS_DYNAMIC, "--mode dynamic", "RSM_POINTS", {0}},
+    {M_SWEEP, "rsm.samples", "RSM_SAMPLES", {"16", "64", "151", "400"}},
+    {M_SWEEP, "ssao.kernel", "SSAO_KERNEL_SIZE", {"8", "16", "48", "128"}},
+    {M_TRIANGLES, "triangles", NULL, {0}},
 };
-enum { SWEEP_VALS = 4 };
+enum { SWEEP_VALS = 4, N_MEASURES = (int)RS_COUNT(measures) };
 
 /* ---------------------------------------------------------------- context */
 
@@ -69,6 +72,7 @@ typedef struct bench_ctx {
     char *seed, *dyn, *half; /* generated variants */
     int n_passes;            /* the seed variant's passes, in order */
     char passes[RT_MAX_PASSES][32];
+    char mpass[N_MEASURES][2][32]; /* the passes each measurement times ("" = none) */
 } bench_ctx;
 
 /* Runs ARGV (NULL-terminated) with stdout/stderr to LOG; returns exit status
@@ -318,29 +322,43 @@ static int load_passes(bench_ctx *b, const char *shaders)
     b->n_passes = m.n_passes;
     for (int i = 0; i < m.n_passes; i++)
         snprintf(b->passes[i], sizeof b->passes[i], "%s", m.passes[i].name);
+    for (int k = 0; k < N_MEASURES; k++) {
+        int n = 0;
+        for (int i = 0; i < m.n_passes && n < 2; i++) {
+            const rt_pass_desc *p = &m.passes[i];
+            if (measures[k].uses ? rt_pass_uses(p, measures[k].uses) : p->draw != RT_DRAW_FULLSCREEN)
+                snprintf(b->mpass[k][n++], sizeof b->mpass[k][0], "%s", p->name);
+        }
+    }
     rt_manifest_free(&m);
     return RS_OK;
 }
 
-static int has_pass(const bench_ctx *b, const char *pass)
+/* Pass I (0 or 1) that measurement M times, or NULL. */
+static const char *mpass(const bench_ctx *b, const bench_measure *m, int i)
 {
-    for (int i = 0; i < b->n_passes; i++)
-        if (!strcmp(b->passes[i], pass))
-            return 1;
-    return 0;
+    const char *p = b->mpass[m - measures][i];
+    return p[0] ? p : NULL;
 }
 
-/* The first pass of M missing from the manifest, with a note in bench.md;
- * NULL when M can be measured. */
-static const char *measure_missing(bench_ctx *b, const bench_measure *m)
+/* What M would time, for a note: "the passes using @X@" or "the scene passes". */
+static void measure_what(const bench_measure *m, char *buf, size_t cap)
 {
-    for (int i = 0; i < 2 && m->pass[i]; i++)
-        if (!has_pass(b, m->pass[i])) {
-            rs_buf_printf(&b->md, "(%s on pass %s skipped: the manifest of %s has no pass %s)\n\n", m->param,
-                          m->pass[i], b->seed, m->pass[i]);
-            return m->pass[i];
-        }
-    return NULL;
+    if (m->uses)
+        snprintf(buf, cap, "a pass whose templates use @%s@", m->uses);
+    else
+        snprintf(buf, cap, "a pass that draws the scene");
+}
+
+/* Whether M has no pass to time, with a note in bench.md then. */
+static int measure_missing(bench_ctx *b, const bench_measure *m)
+{
+    if (mpass(b, m, 0))
+        return 0;
+    char what[96];
+    measure_what(m, what, sizeof what);
+    rs_buf_printf(&b->md, "(%s skipped: the manifest of %s has no %s)\n\n", m->param, b->seed, what);
+    return 1;
 }
 
 static const bench_measure *measure_of(measure_kind k)
@@ -352,10 +370,10 @@ static const bench_measure *measure_of(measure_kind k)
 }
 
 /* The summed time of M's passes in RUN. */
-static double measure_ms(const bench_measure *m, const cJSON *run)
+static double measure_ms(const bench_ctx *b, const bench_measure *m, const cJSON *run)
 {
-    double t = pass_ms(run, m->pass[0]);
-    return m->pass[1] ? t + pass_ms(run, m->pass[1]) : t;
+    double t = pass_ms(run, mpass(b, m, 0));
+    return mpass(b, m, 1) ? t + pass_ms(run, mpass(b, m, 1)) : t;
 }
 
 /* Index of the run (of N, NULLs skipped) with the median time of PASS (the
@@ -655,7 +673,7 @@ static void bench_sizes(bench_ctx *b, const char *cornell)
 static void bench_baked(bench_ctx *b, const char *cornell, int sz, int rounds)
 {
     const bench_measure *m = measure_of(M_BAKED_VS_DYNAMIC);
-    const char *pass = m->pass[0];
+    const char *pass = mpass(b, m, 0) ? mpass(b, m, 0) : "-";
     /* Alternating baked/dynamic runs per backend; each row is the run with
      * the median time of the pass of its mode, so one load spike on this
      * shared machine cannot decide the ratio. */
@@ -739,7 +757,7 @@ static void sweep_value(bench_ctx *b, const bench_measure *m, int v, const char 
         char t2[96];
         snprintf(t2, sizeof t2, "%s-%s", tag, backends[be]);
         cJSON *r = run_once(b, sh, backends[be], cornell, 512, t2);
-        ms[be] = r ? measure_ms(m, r) : NAN;
+        ms[be] = r ? measure_ms(b, m, r) : NAN;
         cJSON_Delete(r);
     }
     free(sh);
@@ -777,7 +795,7 @@ static void bench_samples(bench_ctx *b, const char *cornell)
     for (size_t i = 0; i < RS_COUNT(measures); i++)
         if (measures[i].kind == M_SWEEP) {
             rs_buf_printf(&b->md, "%s %s (%s pass)", first ? "" : " and", measures[i].param,
-                          measures[i].pass[0]);
+                          mpass(b, &measures[i], 0) ? mpass(b, &measures[i], 0) : "no");
             first = 0;
         }
     rs_buf_puts(&b->md,
@@ -787,8 +805,10 @@ static void bench_samples(bench_ctx *b, const char *cornell)
         const bench_measure *m = &measures[i];
         if (m->kind != M_SWEEP)
             continue;
-        if (!has_pass(b, m->pass[0])) { /* a table row, as the note would break the table */
-            rs_buf_printf(&b->md, "| %s | skipped: no pass %s in the manifest | | |\n", m->param, m->pass[0]);
+        if (!mpass(b, m, 0)) { /* a table row, as the note would break the table */
+            char what[96];
+            measure_what(m, what, sizeof what);
+            rs_buf_printf(&b->md, "| %s | skipped: the manifest has no %s | | |\n", m->param, what);
             continue;
         }
         bench_sweep(b, m, cornell, sj);
@@ -820,7 +840,7 @@ static void bench_triangles(bench_ctx *b)
             cJSON_AddItemToArray(b->runs, json_run_entry(b, r, backends[be], scenes[s], 512, "seed"));
             if (r && fit) {
                 tx[nt] = cJSON_GetNumberValue(cJSON_GetObjectItem(r, "triangles"));
-                ty[nt++] = measure_ms(m, r);
+                ty[nt++] = measure_ms(b, m, r);
             }
             cJSON_Delete(r);
             free(sp);
@@ -828,8 +848,9 @@ static void bench_triangles(bench_ctx *b)
         if (nt >= 2) {
             double a, k, res = fit_line(tx, ty, nt, &a, &k);
             char text[160];
-            snprintf(text, sizeof text, "fit %s (%s+%s): %.2f ms + %.3f ms/100K tris (residual %.1f%%)",
-                     backends[be], m->pass[0], m->pass[1], a, k * 1e5, res * 100);
+            snprintf(text, sizeof text, "fit %s (%s%s%s): %.2f ms + %.3f ms/100K tris (residual %.1f%%)",
+                     backends[be], mpass(b, m, 0), mpass(b, m, 1) ? "+" : "", mpass(b, m, 1) ? mpass(b, m, 1) : "",
+                     a, k * 1e5, res * 100);
             md_note_row(b, text, NULL, NULL);
         }
     }

@@ -64,6 +64,11 @@ int rt_format_bytes(rt_format f)
 
 /* ---- lookups ----------------------------------------------------------------- */
 
+int rt_pass_uses(const rt_pass_desc *p, const char *name)
+{
+    return rs_has_word(p->placeholders, name);
+}
+
 int rt_manifest_pass(const rt_manifest *m, const char *name)
 {
     for (int i = 0; i < m->n_passes; i++)
@@ -303,6 +308,17 @@ static int load_pass(const loader *L, rt_manifest *m, const cJSON *po, int index
         get_bool(po, "uses_params", &p->uses_params) != RS_OK) {
         rs_error("%s: pass '%s': uses_material/uses_params must be booleans", L->mpath, name);
         return RS_ERR;
+    }
+    const cJSON *ph = cJSON_GetObjectItemCaseSensitive(po, "placeholders"), *w;
+    size_t used = 0;
+    cJSON_ArrayForEach(w, ph)
+    {
+        if (!cJSON_IsString(w) || used + strlen(w->valuestring) + 2 > sizeof p->placeholders) {
+            rs_error("%s: pass '%s': placeholders: want an array of names", L->mpath, name);
+            return RS_ERR;
+        }
+        used += (size_t)snprintf(p->placeholders + used, sizeof p->placeholders - used, "%s%s", used ? " " : "",
+                                 w->valuestring);
     }
     const cJSON *outs = cJSON_GetObjectItemCaseSensitive(po, "outputs");
     if (!cJSON_IsArray(outs) || cJSON_GetArraySize(outs) > RT_MAX_ATTACHMENTS) {

@@ -78,6 +78,8 @@ typedef struct rt_pass_desc {
     rt_size_kind size;
     int uses_material; /* bindings 1 and 2 (scene passes) */
     int uses_params;   /* binding 3 (dynamic mode) */
+    char placeholders[1024]; /* the generator placeholders its templates use, sorted,
+                                space-separated ("INPUTS OUTPUTS RSM_SAMPLES ...") */
     int n_outputs;
     rt_attachment_desc outputs[RT_MAX_ATTACHMENTS]; /* colour first, depth (if any) last */
     int n_inputs;
@@ -110,6 +112,8 @@ typedef struct rt_manifest {
  * generator version, shader file missing or its hash differs ("tampered"). */
 int rt_manifest_load(const char *dir, rt_manifest *m);
 void rt_manifest_free(rt_manifest *m);
+/* Whether pass P's templates use the placeholder NAME (e.g. "RSM_SAMPLES"). */
+int rt_pass_uses(const rt_pass_desc *p, const char *name);
 /* Index of the pass named NAME, or -1; index of its attachment, or -1. */
 int rt_manifest_pass(const rt_manifest *m, const char *name);
 int rt_manifest_attachment(const rt_pass_desc *p, const char *name);

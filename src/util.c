@@ -685,3 +685,12 @@ void rs_buf_free(rs_buf *b)
     b->data = NULL;
     b->len = b->cap = 0;
 }
+
+int rs_has_word(const char *list, const char *w)
+{
+    size_t n = strlen(w);
+    for (const char *p = list; n && (p = strstr(p, w)); p += n)
+        if ((p == list || p[-1] == ' ' || p[-1] == '\t') && (p[n] == ' ' || p[n] == '\t' || !p[n]))
+            return 1;
+    return 0;
+}

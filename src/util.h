@@ -116,6 +116,8 @@ float rs_float_from_text_double(double d);
  * not a finite number / not an integer / out of the type's range. */
 rs_result rs_parse_double(const char *s, double *out);
 rs_result rs_parse_long(const char *s, long *out);
+/* Whether the blank-separated word list LIST holds the word W. */
+int rs_has_word(const char *list, const char *w);
 
 /* Dynamic string buffer. */
 typedef struct rs_buf {
