@@ -33,7 +33,8 @@ all: deps $(BUILD)/rsmc
 deps:
 	@bash scripts/deps.sh
 
-$(BUILD)/obj/%.o: %.c
+# order-only: with -j the packages are installed before anything compiles
+$(BUILD)/obj/%.o: %.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
 
