@@ -377,26 +377,6 @@ static char *resolve_placeholder(const char *name, void *user)
     return value;
 }
 
-static int cmp_word(const void *a, const void *b)
-{
-    return strcmp(*(char *const *)a, *(char *const *)b);
-}
-
-/* " B A " -> "A B" into DST (sorted, so the manifest's bytes are stable). */
-static void sorted_words(const char *list, char *dst, size_t cap)
-{
-    char *copy = rs_strdup(list ? list : ""), *words[256];
-    int n = 0;
-    for (char *w = strtok(copy, " "); w && n < 256; w = strtok(NULL, " "))
-        words[n++] = w;
-    qsort(words, (size_t)n, sizeof *words, cmp_word);
-    size_t len = 0;
-    dst[0] = '\0';
-    for (int i = 0; i < n; i++)
-        len += (size_t)snprintf(dst + len, len < cap ? cap - len : 0, "%s%s", i ? " " : "", words[i]);
-    free(copy);
-}
-
 /* Specializes one stage for TARGET into OUT; the template's placeholders
  * are asked for by name, so a template uses exactly those it needs. */
 static int specialize_stage(stage_ctx *c, const char *key, int stage, int version, gen_spec_out *out)
@@ -457,7 +437,7 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
     c.target = GEN_TARGET_GL_GLSL;
     if (rc == RS_OK && o->glsl410)
         rc = specialize_stage(&c, key, stage, 410, &g410);
-    sorted_words(c.asked.data, f->placeholders, sizeof f->placeholders);
+    snprintf(f->placeholders, sizeof f->placeholders, "%s", c.asked.data ? c.asked.data : "");
     rs_buf_free(&c.asked);
     if (rc == RS_OK)
         rc = compile_one(&gl, stage, GEN_TARGET_GL_GLSL, 450, o, key, NULL, NULL);

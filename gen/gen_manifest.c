@@ -72,19 +72,19 @@ static const char *draw_name(rt_draw_kind k)
                                        : "fullscreen";
 }
 
-/* The words of A and B (each sorted), merged, sorted, once each. */
+static int cmp_word(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* The words of A and B, sorted (so the manifest's bytes are stable), once each. */
 static void add_words(cJSON *arr, const char *a, const char *b)
 {
     char *all = rs_sprintf("%s %s", a, b), *words[512];
-    int n = 0;
-    for (char *w = strtok(all, " "); w && n < 512; w = strtok(NULL, " "))
-        words[n++] = w;
-    for (int i = 1; i < n; i++) /* insertion sort: a few dozen words */
-        for (int k = i; k > 0 && strcmp(words[k - 1], words[k]) > 0; k--) {
-            char *t = words[k];
-            words[k] = words[k - 1];
-            words[k - 1] = t;
-        }
+    int n = rs_split_words(all, " ", words, 512);
+    if (n > 512)
+        n = 512;
+    qsort(words, (size_t)n, sizeof *words, cmp_word);
     for (int i = 0; i < n; i++)
         if (!i || strcmp(words[i], words[i - 1]))
             cJSON_AddItemToArray(arr, cJSON_CreateString(words[i]));

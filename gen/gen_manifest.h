@@ -22,7 +22,7 @@ typedef struct gen_stage_files {
     const char *template_name;
     char glsl[64], glsl410[64], spv_vk[64], spv_gl[64];
     char hash_glsl[17], hash_glsl410[17], hash_spv_vk[17], hash_spv_gl[17];
-    char placeholders[1024]; /* those its template asked for, sorted, space-separated */
+    char placeholders[1024]; /* those its template asked for, space-separated */
 } gen_stage_files;
 
 typedef struct gen_manifest_desc {

@@ -40,13 +40,7 @@ static int is_name(const char *s, size_t max)
 static int split_words(const char *s, char *buf, size_t cap, char **w, int max)
 {
     snprintf(buf, cap, "%s", s);
-    int n = 0;
-    for (char *tok = strtok(buf, " \t"); tok; tok = strtok(NULL, " \t")) {
-        if (n == max)
-            return max + 1;
-        w[n++] = tok;
-    }
-    return n;
+    return rs_split_words(buf, " \t", w, max);
 }
 
 static int parse_float_word(const char *s, float *out)

@@ -694,3 +694,15 @@ int rs_has_word(const char *list, const char *w)
             return 1;
     return 0;
 }
+
+int rs_split_words(char *buf, const char *sep, char **words, int max)
+{
+    int n = 0;
+    char *save = NULL;
+    for (char *tok = strtok_r(buf, sep, &save); tok; tok = strtok_r(NULL, sep, &save)) {
+        if (n == max)
+            return max + 1;
+        words[n++] = tok;
+    }
+    return n;
+}

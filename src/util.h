@@ -118,6 +118,10 @@ rs_result rs_parse_double(const char *s, double *out);
 rs_result rs_parse_long(const char *s, long *out);
 /* Whether the blank-separated word list LIST holds the word W. */
 int rs_has_word(const char *list, const char *w);
+/* Splits BUF in place at any of the characters in SEP into at most MAX
+ * words (pointers into BUF); returns their count, or MAX + 1 when there
+ * are more (thread-safe: strtok_r). */
+int rs_split_words(char *buf, const char *sep, char **words, int max);
 
 /* Dynamic string buffer. */
 typedef struct rs_buf {
