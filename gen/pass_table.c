@@ -3,6 +3,7 @@
  * graph as a whole), then the generator acts on it. */
 #include "pass_table.h"
 
+#include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -210,8 +211,13 @@ static int parse_panel(gen_pass_info *p, const char *v, const char *where, char 
     if (!is_name(w[0], sizeof pn->attachment) || !label[0] || strlen(label) >= sizeof pn->label)
         FAIL("%s: overview = %s: want ATTACHMENT LABEL (label at most %d characters)", where, v,
              (int)sizeof pn->label - 1);
+    for (const char *c = label; *c; c++)
+        if (!isalnum((unsigned char)*c) && !strchr(" -._", *c))
+            FAIL("%s: overview = %s: label character '%c', want letters, digits, space, '-', '.' or '_'", where,
+                 v, *c);
     snprintf(pn->attachment, sizeof pn->attachment, "%s", w[0]);
-    snprintf(pn->label, sizeof pn->label, "%s", label);
+    for (size_t i = 0; label[i] && i + 1 < sizeof pn->label; i++) /* the sheet's font is upper case */
+        pn->label[i] = (char)toupper((unsigned char)label[i]);
     p->n_panels++;
     return RS_OK;
 }
