@@ -14,6 +14,7 @@
  */
 #define _GNU_SOURCE
 #include <cjson/cJSON.h>
+#include <dirent.h>
 #include <fcntl.h>
 #include <math.h>
 #include <spawn.h>
@@ -21,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -60,8 +62,9 @@ enum { SWEEP_VALS = 4, N_MEASURES = (int)RS_COUNT(measures) };
 
 typedef struct bench_ctx {
     char self[4096];
-    char *dir;  /* output folder */
-    char *work; /* scratch folder inside dir */
+    char *dir;  /* output folder: created only when the bench is complete */
+    char *work; /* scratch folder beside dir (DIR.work) */
+    int failed; /* a child failed: one line printed, no more children run */
     int quick;
     int frames;
     cJSON *root;
@@ -100,6 +103,87 @@ static int spawn_wait(bench_ctx *b, char *const argv[], const char *log, double 
     return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
 }
 
+static char *log_path(bench_ctx *b)
+{
+    return rs_path_join(b->work, "bench.log");
+}
+
+/* The line of a child's output that says why it failed: its first error
+ * line ("rsmc: ..." but not a warning), else its first non-blank line, with
+ * the "rsmc: " prefix dropped. Malloc'd. */
+static char *first_error_line(const char *text)
+{
+    const char *pick = NULL;
+    int pick_len = 0;
+    for (const char *q = text; *q;) {
+        const char *e = strchr(q, '\n');
+        int n = e ? (int)(e - q) : (int)strlen(q);
+        int len = n;
+        while (len && (q[len - 1] == '\r' || q[len - 1] == ' '))
+            len--;
+        int is_err = len > 6 && !strncmp(q, "rsmc: ", 6) && strncmp(q, "rsmc: warning: ", 15);
+        if (len && (is_err || !pick)) {
+            pick = q;
+            pick_len = len;
+        }
+        if (is_err || !e)
+            break;
+        q = e + 1;
+    }
+    if (!pick)
+        return rs_strdup("(no output)");
+    if (pick_len > 6 && !strncmp(pick, "rsmc: ", 6)) {
+        pick += 6;
+        pick_len -= 6;
+    }
+    return rs_sprintf("%.*s", pick_len > 400 ? 400 : pick_len, pick);
+}
+
+/* Ends the bench after a failed child: ONE line with the command, its exit
+ * status, WHY (or the first error line of what it wrote to the log from
+ * offset FROM on) and the log, which stays (bench_free keeps it). */
+static void child_failed(bench_ctx *b, char *const argv[], int rc, long from, const char *why)
+{
+    rs_buf cmd = {0};
+    for (int i = 0; argv[i]; i++)
+        rs_buf_printf(&cmd, "%s%s", i ? " " : "", argv[i]);
+    char *log = log_path(b);
+    char *reason = NULL;
+    if (!why) {
+        char *text = rs_read_file_quiet(log, NULL);
+        size_t len = text ? strlen(text) : 0;
+        reason = first_error_line(text && (size_t)from <= len ? text + from : "");
+        free(text);
+    }
+    if (why)
+        rs_error("bench: '%s': %s; log: %s", cmd.data, why, log);
+    else if (rc < 0)
+        rs_error("bench: cannot start '%s'; log: %s", cmd.data, log);
+    else
+        rs_error("bench: '%s' failed (exit %d): %s; log: %s", cmd.data, rc, reason, log);
+    b->failed = 1;
+    free(reason);
+    free(log);
+    rs_buf_free(&cmd);
+}
+
+/* Runs ARGV with its output appended to the bench log; any failure ends the
+ * bench (child_failed), as a table of a failed run would be a lie. Returns
+ * the exit status (-1: not started, or an earlier child failed). */
+static int run_child(bench_ctx *b, char *const argv[], double *secs)
+{
+    if (b->failed)
+        return -1;
+    char *log = log_path(b);
+    struct stat st;
+    long from = stat(log, &st) == 0 ? (long)st.st_size : 0;
+    int rc = spawn_wait(b, argv, log, secs);
+    free(log);
+    if (rc != 0)
+        child_failed(b, argv, rc, from, NULL);
+    return rc;
+}
+
 static int cmp_double(const void *a, const void *b)
 {
     double x = *(const double *)a, y = *(const double *)b;
@@ -135,11 +219,6 @@ static double fit_line(const double *x, const double *y, int n, double *a, doubl
     return n && my != 0 ? sqrt(ss / n) / fabs(my) : 0;
 }
 
-static char *log_path(bench_ctx *b)
-{
-    return rs_path_join(b->work, "bench.log");
-}
-
 /* gen with extra args; returns seconds or -1. */
 static double run_gen(bench_ctx *b, const char *out, const char *cache, const char *const *extra)
 {
@@ -160,15 +239,8 @@ static double run_gen(bench_ctx *b, const char *out, const char *cache, const ch
     argv[n++] = "-o";
     argv[n++] = (char *)out;
     argv[n] = NULL;
-    char *log = log_path(b);
     double s = -1;
-    int rc = spawn_wait(b, argv, log, &s);
-    free(log);
-    if (rc != 0) {
-        rs_error("bench: rsmc gen failed (exit %d), see %s/bench.log", rc, b->work);
-        return -1;
-    }
-    return s;
+    return run_child(b, argv, &s) == 0 ? s : -1;
 }
 
 /* The Vulkan flavour of a GLSL file, as a Makefile's sed step would make it
@@ -200,8 +272,7 @@ static void write_vk_flavour(const char *src, const char *dst)
 
 /* One stage of the baseline: sed, both compiles, both validations; returns
  * seconds or -1 when a tool fails. */
-static double baseline_stage(bench_ctx *b, const char *shaders, const char *pass, const char *stage,
-                             const char *log)
+static double baseline_stage(bench_ctx *b, const char *shaders, const char *pass, const char *stage)
 {
     char *src = rs_sprintf("%s/glsl/%s.%s", shaders, pass, stage);
     char *vk = rs_sprintf("%s/base-%s.%s.vk.spv", b->work, pass, stage);
@@ -217,14 +288,11 @@ static double baseline_stage(bench_ctx *b, const char *shaders, const char *pass
     char *const *all[] = {a1, a2, a3, a4};
     for (int k = 0; k < 4; k++) {
         double t = 0;
-        int rc = spawn_wait(b, all[k], log, &t);
-        total += t;
-        if (rc != 0) { /* a baseline that fails is no baseline */
-            rs_warn("bench: baseline %s failed on %s (exit %d), see %s/bench.log", all[k][0], src, rc,
-                    b->work);
+        if (run_child(b, all[k], &t) != 0) { /* a baseline that fails is no baseline */
             total = -1;
             break;
         }
+        total += t;
     }
     free(vsrc);
     free(src);
@@ -239,17 +307,16 @@ static double run_baseline(bench_ctx *b, const char *shaders)
 {
     static const char *stages[] = {"vert", "frag"};
     double total = 0;
-    char *log = log_path(b);
     for (int p = 0; p < b->n_passes && total >= 0; p++)
         for (size_t s = 0; s < RS_COUNT(stages) && total >= 0; s++) {
-            double t = baseline_stage(b, shaders, b->passes[p], stages[s], log);
+            double t = baseline_stage(b, shaders, b->passes[p], stages[s]);
             total = t < 0 ? -1 : total + t;
         }
-    free(log);
     return total;
 }
 
-/* One `rsmc run`; returns the parsed run.json (caller deletes) or NULL. */
+/* One `rsmc run`; returns the parsed run.json (caller deletes), or NULL
+ * when it failed (the bench then ends: b->failed). */
 static cJSON *run_once(bench_ctx *b, const char *shaders, const char *backend, const char *scene, int size,
                        const char *tag)
 {
@@ -273,18 +340,15 @@ static cJSON *run_once(bench_ctx *b, const char *shaders, const char *backend, c
                     "-o",
                     out,
                     NULL};
-    char *log = log_path(b);
-    int rc = spawn_wait(b, argv, log, NULL);
-    free(log);
     cJSON *j = NULL;
-    if (rc == 0) {
+    if (run_child(b, argv, NULL) == 0) {
         char *p = rs_path_join(out, "run.json");
         char *txt = rs_read_file_quiet(p, NULL);
         j = txt ? cJSON_Parse(txt) : NULL;
+        if (!j)
+            child_failed(b, argv, 0, 0, "its run.json is missing or not JSON");
         free(txt);
         free(p);
-    } else {
-        rs_warn("bench: run %s failed (exit %d), see %s/bench.log", tag, rc, b->work);
     }
     rs_remove_tree(out);
     free(out);
@@ -563,6 +627,8 @@ static int bench_gen(bench_ctx *b)
         b->n_passes, reps, mc, mw, mb);
     if (!b->quick)
         bench_gen_sweep(b, g, mb);
+    if (b->failed)
+        goto done;
     rs_buf_puts(&b->md, "\n");
     b->seed = out;
     out = NULL;
@@ -896,9 +962,11 @@ static int bench_init(bench_ctx *b, const bench_args *a)
     b->quick = a->quick;
     b->frames = b->quick ? 5 : 7;
     b->dir = rs_strdup(a->dir);
-    if (rs_mkdir_p(b->dir) != RS_OK)
-        return RS_ERR;
-    b->work = rs_path_join(b->dir, "work");
+    size_t n_dir = strlen(b->dir);
+    while (n_dir > 1 && b->dir[n_dir - 1] == '/')
+        b->dir[--n_dir] = '\0';
+    /* beside DIR, not in it: a failed bench leaves DIR as it was */
+    b->work = rs_sprintf("%s.work", b->dir);
     rs_remove_tree(b->work);
     if (rs_mkdir_p(b->work) != RS_OK)
         return RS_ERR;
@@ -934,7 +1002,7 @@ static int bench_runs(bench_ctx *b)
     }
     free(cornell);
     cJSON_AddNumberToObject(b->root, "peak_rss_kb", (double)b->peak_rss_kb);
-    return RS_OK;
+    return b->failed ? RS_ERR : RS_OK;
 }
 
 static int bench_write(bench_ctx *b)
@@ -942,6 +1010,8 @@ static int bench_write(bench_ctx *b)
     if (b->devmd.data)
         rs_buf_puts(&b->md, b->devmd.data);
     rs_buf_printf(&b->md, "Peak RSS of any child process: %.1f MiB.\n", b->peak_rss_kb / 1024.0);
+    if (rs_mkdir_p(b->dir) != RS_OK)
+        return RS_ERR;
     char *jp = rs_path_join(b->dir, "bench.json"), *mp = rs_path_join(b->dir, "bench.md");
     char *txt = cJSON_Print(b->root);
     int rc = rs_write_file_atomic(jp, txt, strlen(txt)) == RS_OK &&
@@ -956,8 +1026,26 @@ static int bench_write(bench_ctx *b)
     return rc;
 }
 
-/* The scratch folder goes only after a complete bench (its bench.log
- * explains a failed one). */
+/* Everything in the scratch folder but bench.log, which the error line of
+ * a failed bench names. */
+static void keep_only_log(const char *work)
+{
+    DIR *d = opendir(work);
+    if (!d)
+        return;
+    struct dirent *de;
+    while ((de = readdir(d)) != NULL) {
+        if (!strcmp(de->d_name, ".") || !strcmp(de->d_name, "..") || !strcmp(de->d_name, "bench.log"))
+            continue;
+        char *p = rs_path_join(work, de->d_name);
+        rs_remove_tree(p);
+        free(p);
+    }
+    closedir(d);
+}
+
+/* The scratch folder goes after a complete bench; after a failed one only
+ * its bench.log stays (the error line names it). */
 static void bench_free(bench_ctx *b, int ok)
 {
     free(b->seed);
@@ -968,6 +1056,8 @@ static void bench_free(bench_ctx *b, int ok)
     rs_buf_free(&b->devmd);
     if (ok && b->work)
         rs_remove_tree(b->work);
+    else if (b->work)
+        keep_only_log(b->work);
     free(b->work);
     free(b->dir);
 }

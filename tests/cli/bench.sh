@@ -40,5 +40,26 @@ assert head in md, head
 assert "seed variant: %d passes x 2 stages" % len(passes) in md
 PY
 check "bench.md has the tables" grep -q "Baked vs --mode dynamic" "$T/b/bench.md"
-check "bench leaves no work folder" test ! -e "$T/b/work"
+check "bench leaves no work folder" test ! -e "$T/b/work" -a ! -e "$T/b.work"
+
+# A failed child ends the bench (a table of nan would be a lie): exit 2, one
+# line naming the command and its first error line, the log it names exists,
+# and no output folder at all. Vulkan without a driver fails the vk runs
+# after the gl ones succeeded; an empty template folder fails gen.
+# bench_fails NAME REGEX OUT ENV... : run bench --quick -o OUT under ENV
+bench_fails() {
+    local n=$1 re=$2 out=$3; shift 3
+    check_err "$n: exit 2, one line" "$re" env "$@" "$RSMC" bench --quick -o "$out"
+    local log; log=$(sed -n 's/.*; log: //p' "$T/err")
+    check "$n: the log it names exists" test -s "$log"
+    check "$n: no output folder" test ! -e "$out"
+    check "$n: only the log is kept" test "$(ls "$(dirname "$log")")" = bench.log
+}
+bench_fails "bench with vk failing" \
+    "bench: '.*/rsmc run --shaders .* --backend vk .*' failed \(exit [1-9][0-9]*\): vk: .*; log: .*/bf\.work/bench\.log\$" \
+    "$T/bf" VK_ICD_FILENAMES=/nonexistent/icd.json
+mkdir -p "$T/empty-templates"
+bench_fails "bench with gen failing" \
+    "bench: '.*/rsmc gen --preset seed .*' failed \(exit 2\): .*empty-templates.*; log: " \
+    "$T/bg" RSMC_TEMPLATES="$T/empty-templates"
 check_exit "bench rejects unknown flags" 2 "$RSMC" bench --bogus
