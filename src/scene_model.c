@@ -359,18 +359,25 @@ static void fill_material(rs_scene *s, const struct aiScene *ai, const struct ai
     if (aiGetMaterialString(m, AI_MATKEY_NAME, &name) == aiReturn_SUCCESS)
         copy_str(out->name, sizeof out->name, name.data);
     out->texture = -1;
-    /* assimp's stand-in when the file names no material */
-    if (out->name[0] == '\0' || strcmp(out->name, AI_DEFAULT_MATERIAL_NAME) == 0) {
+    /* glTF's base colour first (what a glTF file names); the formats
+     * without one give the diffuse colour. */
+    int has_base = get_color(m, AI_MATKEY_BASE_COLOR, out->kd);
+    /* assimp's stand-in when the file names no material (an OBJ without
+     * MTL, a PLY). glTF materials need no name: one with a base colour is
+     * no stand-in, its colour must not be lost. */
+    if (strcmp(out->name, AI_DEFAULT_MATERIAL_NAME) == 0 || (out->name[0] == '\0' && !has_base)) {
         out->kd[0] = out->kd[1] = out->kd[2] = 0.8f;
         return;
     }
-    if (!get_color(m, AI_MATKEY_COLOR_DIFFUSE, out->kd) && !get_color(m, AI_MATKEY_BASE_COLOR, out->kd))
+    if (!has_base && !get_color(m, AI_MATKEY_COLOR_DIFFUSE, out->kd))
         out->kd[0] = out->kd[1] = out->kd[2] = 0.8f;
-    get_color(m, AI_MATKEY_COLOR_SPECULAR, out->ks);
+    int has_ks = get_color(m, AI_MATKEY_COLOR_SPECULAR, out->ks);
     get_color(m, AI_MATKEY_COLOR_EMISSIVE, out->ke);
+    /* Shininess only with a specular colour: assimp makes one up from
+     * glTF's roughness, which we ignore (docs/DESIGN.md, glTF materials). */
     float ns = 0.0f;
-    if (aiGetMaterialFloatArray(m, AI_MATKEY_SHININESS, &ns, NULL) == aiReturn_SUCCESS && isfinite(ns) &&
-        ns > 0.0f)
+    if (has_ks && aiGetMaterialFloatArray(m, AI_MATKEY_SHININESS, &ns, NULL) == aiReturn_SUCCESS &&
+        isfinite(ns) && ns > 0.0f)
         out->ns = ns;
     out->texture = material_texture(s, ai, m, model_dir, out->name);
 }
