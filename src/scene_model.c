@@ -7,6 +7,7 @@
  * file: materials in ascending assimp index, meshes in ascending index within
  * a material, so the same file always gives the same bytes. */
 #include "mathx.h"
+#include "obj_check.h"
 #include "scene.h"
 #include "util.h"
 
@@ -455,6 +456,9 @@ static const struct aiScene *import_model(const char *path)
         rs_error("%s: cannot load: %s", path, why);
         return NULL;
     }
+    /* assimp takes a cut or malformed OBJ line without a word */
+    if (strcmp(ext, "obj") == 0 && rs_obj_check_file(path) != RS_OK)
+        return NULL;
     unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
                      aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
     /* Generated normals smooth only across edges under 60 degrees, so the

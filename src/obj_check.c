@@ -1,0 +1,264 @@
+/* obj_check.c — the strict OBJ pre-pass (obj_check.h). One walk over the
+ * bytes, no allocation per line: each statement is split into tokens by
+ * pointer, and only its number or index tokens are copied (to a small
+ * buffer, for strtod/strtol). */
+#include "obj_check.h"
+#include "util.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { MAX_TOKENS = 16, TOKEN_MAX = 64, STMT_SHOWN = 80 };
+
+/* One statement: its line, its tokens (token 0 the keyword) and its text. */
+typedef struct obj_line {
+    const char *name;
+    long line;
+    const char *start, *end; /* the statement, without the line end */
+    int n;                   /* tokens, at most MAX_TOKENS kept */
+    int more;                /* tokens beyond MAX_TOKENS (faces may have many) */
+    const char *tok[MAX_TOKENS];
+    int len[MAX_TOKENS];
+} obj_line;
+
+/* Counts of v, vt, vn so far. */
+typedef struct obj_counts {
+    long v, vt, vn;
+} obj_counts;
+
+static int is_blank(char c)
+{
+    return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v';
+}
+
+static int fail(const obj_line *l, const char *fmt, ...) RS_PRINTF(2, 3);
+static int fail(const obj_line *l, const char *fmt, ...)
+{
+    int shown = (int)(l->end - l->start);
+    char why[160];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(why, sizeof why, fmt, ap);
+    va_end(ap);
+    rs_error("%s:%ld: cannot load: %.*s%s: %s", l->name, l->line, shown > STMT_SHOWN ? STMT_SHOWN : shown,
+             l->start, shown > STMT_SHOWN ? "..." : "", why);
+    return RS_ERR;
+}
+
+/* Splits [p, end) into tokens; a '#' token starts a comment. */
+static void split(obj_line *l, const char *p, const char *end)
+{
+    while (end > p && is_blank(end[-1]))
+        end--;
+    l->start = p;
+    l->end = end;
+    l->n = l->more = 0;
+    while (p < end) {
+        while (p < end && is_blank(*p))
+            p++;
+        if (p == end || *p == '#')
+            break;
+        const char *t = p;
+        while (p < end && !is_blank(*p))
+            p++;
+        if (l->n < MAX_TOKENS) {
+            l->tok[l->n] = t;
+            l->len[l->n++] = (int)(p - t);
+        } else {
+            l->more++;
+        }
+    }
+}
+
+static int token_is(const obj_line *l, int i, const char *word)
+{
+    return l->len[i] == (int)strlen(word) && memcmp(l->tok[i], word, (size_t)l->len[i]) == 0;
+}
+
+static int is_digit(char c)
+{
+    return c >= '0' && c <= '9';
+}
+
+/* A finite decimal number: [+-] digits [. digits] [e [+-] digits], with a
+ * digit before or after the point. Checked by hand, as strtod would also
+ * take nan, inf and hex, and is the slow part on a 27 MB OBJ; strtod runs
+ * only for an exponent, which may overflow to inf. */
+static int is_number(const char *t, int len)
+{
+    int i = 0, digits = 0;
+    if (i < len && (t[i] == '+' || t[i] == '-'))
+        i++;
+    for (; i < len && is_digit(t[i]); i++)
+        digits++;
+    if (i < len && t[i] == '.')
+        for (i++; i < len && is_digit(t[i]); i++)
+            digits++;
+    if (!digits)
+        return 0;
+    if (i == len)
+        return 1;
+    if (t[i] != 'e' && t[i] != 'E')
+        return 0;
+    i++;
+    if (i < len && (t[i] == '+' || t[i] == '-'))
+        i++;
+    if (i == len || len >= TOKEN_MAX)
+        return 0;
+    for (; i < len; i++)
+        if (!is_digit(t[i]))
+            return 0;
+    char buf[TOKEN_MAX];
+    memcpy(buf, t, (size_t)len);
+    buf[len] = '\0';
+    return isfinite(strtod(buf, NULL));
+}
+
+/* A whole-token integer with an optional sign, into *K (no overflow: at
+ * most 18 digits). */
+static int parse_index(const char *t, int len, long *k)
+{
+    int i = 0, neg = 0;
+    if (i < len && (t[i] == '+' || t[i] == '-'))
+        neg = t[i++] == '-';
+    if (i == len || len - i > 18)
+        return 0;
+    long v = 0;
+    for (; i < len; i++) {
+        if (!is_digit(t[i]))
+            return 0;
+        v = v * 10 + (t[i] - '0');
+    }
+    *k = neg ? -v : v;
+    return 1;
+}
+
+/* v, vt, vn: between LO and HI numbers. */
+static int check_numbers(const obj_line *l, int lo, int hi, const char *want)
+{
+    int got = l->n - 1 + l->more;
+    if (got < lo || got > hi)
+        return fail(l, "want %s, got %d", want, got);
+    for (int i = 1; i < l->n; i++) {
+        if (!is_number(l->tok[i], l->len[i])) {
+            char t[TOKEN_MAX];
+            snprintf(t, sizeof t, "%.*s", l->len[i] < TOKEN_MAX - 1 ? l->len[i] : TOKEN_MAX - 1, l->tok[i]);
+            return fail(l, "'%s' is not a finite number", t);
+        }
+    }
+    return RS_OK;
+}
+
+/* One index of kind WHAT ("vertex", "texture coordinate", "normal") with
+ * COUNT of them so far, in [t, t + len). */
+static int check_index(const obj_line *l, const char *t, int len, const char *what, long count)
+{
+    if (len <= 0)
+        return fail(l, "%s index missing", what);
+    long k = 0;
+    if (!parse_index(t, len, &k))
+        return fail(l, "%s index '%.*s' is not an integer", what, len < TOKEN_MAX ? len : TOKEN_MAX, t);
+    if (k == 0)
+        return fail(l, "%s index 0 (OBJ counts from 1)", what);
+    if (k > count || -k > count)
+        return fail(l, "%s index %ld, only %ld so far", what, k, count);
+    return RS_OK;
+}
+
+/* One vertex of f, l or p, the token [t, end): v, v/vt, v//vn or v/vt/vn. */
+static int check_ref(const obj_line *l, const char *t, const char *end, const obj_counts *c)
+{
+    const char *s1 = memchr(t, '/', (size_t)(end - t));
+    const char *s2 = s1 ? memchr(s1 + 1, '/', (size_t)(end - s1 - 1)) : NULL;
+    if (s2 && memchr(s2 + 1, '/', (size_t)(end - s2 - 1)))
+        return fail(l, "vertex reference '%.*s' has more than 3 parts", (int)(end - t), t);
+    const char *v_end = s1 ? s1 : end;
+    if (check_index(l, t, (int)(v_end - t), "vertex", c->v) != RS_OK)
+        return RS_ERR;
+    if (s1) {
+        const char *vt_end = s2 ? s2 : end;
+        if ((vt_end > s1 + 1 || !s2) && check_index(l, s1 + 1, (int)(vt_end - s1 - 1), "texture coordinate",
+                                                    c->vt) != RS_OK)
+            return RS_ERR;
+    }
+    if (s2 && check_index(l, s2 + 1, (int)(end - s2 - 1), "normal", c->vn) != RS_OK)
+        return RS_ERR;
+    return RS_OK;
+}
+
+/* f, l, p: at least MIN vertices, each a valid reference. The statement's
+ * text is walked again, as a polygon may have more than MAX_TOKENS. */
+static int check_element(const obj_line *l, long min, const char *kind, const obj_counts *c)
+{
+    long got = l->n - 1 + l->more;
+    if (got < min)
+        return fail(l, "%s with %ld vertices, want %ld or more", kind, got, min);
+    const char *p = l->tok[0] + l->len[0];
+    for (long i = 0; i < got; i++) {
+        while (is_blank(*p))
+            p++;
+        const char *t = p;
+        while (p < l->end && !is_blank(*p))
+            p++;
+        if (check_ref(l, t, p, c) != RS_OK)
+            return RS_ERR;
+    }
+    return RS_OK;
+}
+
+/* One statement; counts the vertex data it adds. */
+static int check_statement(const obj_line *l, obj_counts *c)
+{
+    if (l->n == 0)
+        return RS_OK;
+    if (token_is(l, 0, "v")) {
+        c->v++;
+        return check_numbers(l, 3, 7, "3 to 7 numbers (x y z [w], or x y z r g b)");
+    }
+    if (token_is(l, 0, "vt")) {
+        c->vt++;
+        return check_numbers(l, 1, 3, "1 to 3 numbers (u [v [w]])");
+    }
+    if (token_is(l, 0, "vn")) {
+        c->vn++;
+        return check_numbers(l, 3, 3, "3 numbers (x y z)");
+    }
+    if (token_is(l, 0, "f"))
+        return check_element(l, 3, "face", c);
+    if (token_is(l, 0, "l"))
+        return check_element(l, 2, "line", c);
+    if (token_is(l, 0, "p"))
+        return check_element(l, 1, "point", c);
+    return RS_OK;
+}
+
+int rs_obj_check_text(const char *name, const char *text, size_t len)
+{
+    obj_counts c = {0, 0, 0};
+    obj_line l = {.name = name};
+    const char *p = text, *end = text + len;
+    while (p < end) {
+        const char *nl = memchr(p, '\n', (size_t)(end - p));
+        const char *le = nl ? nl : end;
+        l.line++;
+        split(&l, p, le);
+        if (check_statement(&l, &c) != RS_OK)
+            return RS_ERR;
+        p = nl ? nl + 1 : end;
+    }
+    return RS_OK;
+}
+
+int rs_obj_check_file(const char *path)
+{
+    size_t len = 0;
+    char *text = rs_read_file_quiet(path, &len);
+    if (!text)
+        return RS_OK;
+    int rc = rs_obj_check_text(path, text, len);
+    free(text);
+    return rc;
+}
