@@ -785,7 +785,7 @@ static void test_bad_models(void **state)
         {"no_such_model.obj", "cannot load"},
         {MODELS "/lines.obj", "no triangles"},
         {MODELS "/empty.obj", "cannot load"},
-        {MODELS "/truncated.obj", "cannot load"},
+        {MODELS "/truncated.obj", "truncated.obj:4: cannot load: f 1 2 3: vertex index 3, only 2 so far"},
         {MODELS "/truncated.ply", "cannot load: binary PLY: truncated"},
     };
     for (size_t i = 0; i < RS_COUNT(cases); i++) {
@@ -800,7 +800,12 @@ static void test_bad_models(void **state)
         free(p);
         free(ini);
     }
-    char *p = tmp_file("nomodel.ini", "[camera]\nfov = 30\n");
+    /* an OBJ cut inside its last vertex line (assimp kept the made-up
+     * third coordinate): the strict pre-pass names the line */
+    char *p = tmp_file("cut.obj", "v 0 0 0\nv 1 0 0\nv 0 1");
+    expect_error(p, 3, "cannot load: v 0 1: want 3 to 7 numbers");
+    free(p);
+    p = tmp_file("nomodel.ini", "[camera]\nfov = 30\n");
     expect_error(p, 0, "model.path");
     free(p);
     p = tmp_file("empty.ini", "");

@@ -121,7 +121,7 @@ bad run_backend 'backend dx12' r run64 --backend dx12 "$CORNELL" -o r
 # ---------------------------------------------------------------- run: models
 sed 's/^path = .*/path = missing.obj/' "$CORNELL" >s_missing.ini
 bad run_model_missing 'missing\.obj: cannot load' r slow_unwind run64 --backend gl s_missing.ini -o r
-bad run_obj_truncated 'truncated\.obj: cannot load' r slow_unwind run64 --backend gl "$M/truncated.obj" -o r
+bad run_obj_truncated 'truncated\.obj:4: cannot load: f 1 2 3: vertex index 3, only 2 so far$' r slow_unwind run64 --backend gl "$M/truncated.obj" -o r
 bad run_obj_empty 'empty\.obj: cannot load' r slow_unwind run64 --backend gl "$M/empty.obj" -o r
 bad run_ply_binary_truncated 'truncated\.ply: cannot load: binary PLY: truncated' r slow_unwind run64 --backend gl "$M/truncated.ply" -o r
 head -c 120 "$M/tetra_le.ply" >header_cut.ply
@@ -141,7 +141,34 @@ bad run_no_triangles 'lines\.obj: no triangles' r slow_unwind run64 --backend gl
 printf 'v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 4 4 1\n' >degenerate_only.obj
 bad run_degenerate_only 'degenerate_only\.obj: no triangles \(all 2 degenerate\)' r slow_unwind run64 --backend gl degenerate_only.obj -o r
 printf 'v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n' >nan_vertex.obj
-bad run_nan_vertex 'nan_vertex\.obj: no triangles' r slow_unwind run64 --backend gl nan_vertex.obj -o r
+bad run_nan_vertex "nan_vertex\\.obj:2: cannot load: v nan 0 0: 'nan' is not a finite number$" r slow_unwind run64 --backend gl nan_vertex.obj -o r
+# strict OBJ (src/obj_check.c): the statement that assimp would take
+# without a word, by file, line and the statement as written
+obj_head='v 0 0 0\nv 1 0 0\nv 0 1 0\n'
+obj_case() { # NAME FILE BODY REGEX
+    printf "$3" >"$2"
+    bad "$1" "$4" r slow_unwind run64 --backend gl "$2" -o r
+}
+obj_case run_obj_cut_vertex cut_v.obj 'v 0 0 0\nv 1 0 0\nv 0 1' \
+    'cut_v\.obj:3: cannot load: v 0 1: want 3 to 7 numbers \(x y z \[w\], or x y z r g b\), got 2$'
+obj_case run_obj_vertex_junk junk_v.obj "${obj_head}v 1 one 0\nf 1 2 3\n" \
+    "junk_v\\.obj:4: cannot load: v 1 one 0: 'one' is not a finite number$"
+obj_case run_obj_vn_short short_vn.obj "${obj_head}vn 0 1\nf 1//1 2//1 3//1\n" \
+    'short_vn\.obj:4: cannot load: vn 0 1: want 3 numbers \(x y z\), got 2$'
+obj_case run_obj_vt_junk junk_vt.obj "${obj_head}vt 0 0x1\nf 1/1 2/1 3/1\n" \
+    "junk_vt\\.obj:4: cannot load: vt 0 0x1: '0x1' is not a finite number$"
+obj_case run_obj_face_two face_two.obj "${obj_head}f 1 2\n" \
+    'face_two\.obj:4: cannot load: f 1 2: face with 2 vertices, want 3 or more$'
+obj_case run_obj_face_zero face_zero.obj "${obj_head}f 0 1 2\n" \
+    'face_zero\.obj:4: cannot load: f 0 1 2: vertex index 0 \(OBJ counts from 1\)$'
+obj_case run_obj_face_beyond face_beyond.obj "${obj_head}f 1 2 4\n" \
+    'face_beyond\.obj:4: cannot load: f 1 2 4: vertex index 4, only 3 so far$'
+obj_case run_obj_face_relative face_rel.obj "${obj_head}f -1 -2 -4\n" \
+    'face_rel\.obj:4: cannot load: f -1 -2 -4: vertex index -4, only 3 so far$'
+obj_case run_obj_face_uv_index face_vt.obj "${obj_head}vt 0 0\nf 1/1 2/2 3/1\n" \
+    'face_vt\.obj:5: cannot load: f 1/1 2/2 3/1: texture coordinate index 2, only 1 so far$'
+obj_case run_obj_face_not_integer face_int.obj "${obj_head}f 1 2 3.0\n" \
+    "face_int\\.obj:4: cannot load: f 1 2 3\\.0: vertex index '3\\.0' is not an integer$"
 bad run_non_utf8_name $'\xff\xfe-missing\\.obj: cannot load' r slow_unwind run64 --backend gl $'\xff\xfe-missing.obj' -o r
 cp "$M/tetra_le.ply" $'\xff\xfe.ply'
 check_exit run_non_utf8_name_ok 0 run64 --backend gl $'\xff\xfe.ply' -o r_utf
