@@ -915,8 +915,8 @@ static void bench_triangles(bench_ctx *b)
             double a, k, res = fit_line(tx, ty, nt, &a, &k);
             char text[160];
             snprintf(text, sizeof text, "fit %s (%s%s%s): %.2f ms + %.3f ms/100K tris (residual %.1f%%)",
-                     backends[be], mpass(b, m, 0), mpass(b, m, 1) ? "+" : "", mpass(b, m, 1) ? mpass(b, m, 1) : "",
-                     a, k * 1e5, res * 100);
+                     backends[be], mpass(b, m, 0), mpass(b, m, 1) ? "+" : "",
+                     mpass(b, m, 1) ? mpass(b, m, 1) : "", a, k * 1e5, res * 100);
             md_note_row(b, text, NULL, NULL);
         }
     }

@@ -180,8 +180,8 @@ static int check_ref(const obj_line *l, const char *t, const char *end, const ob
         return RS_ERR;
     if (s1) {
         const char *vt_end = s2 ? s2 : end;
-        if ((vt_end > s1 + 1 || !s2) && check_index(l, s1 + 1, (int)(vt_end - s1 - 1), "texture coordinate",
-                                                    c->vt) != RS_OK)
+        if ((vt_end > s1 + 1 || !s2) &&
+            check_index(l, s1 + 1, (int)(vt_end - s1 - 1), "texture coordinate", c->vt) != RS_OK)
             return RS_ERR;
     }
     if (s2 && check_index(l, s2 + 1, (int)(end - s2 - 1), "normal", c->vn) != RS_OK)

@@ -38,7 +38,8 @@ static char *base64(const uint8_t *d, size_t n)
     static const char tab[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     char *out = rs_malloc(4 * ((n + 2) / 3) + 1), *o = out;
     for (size_t i = 0; i < n; i += 3) {
-        uint32_t v = (uint32_t)d[i] << 16 | (i + 1 < n ? (uint32_t)d[i + 1] << 8 : 0) | (i + 2 < n ? d[i + 2] : 0);
+        uint32_t v =
+            (uint32_t)d[i] << 16 | (i + 1 < n ? (uint32_t)d[i + 1] << 8 : 0) | (i + 2 < n ? d[i + 2] : 0);
         *o++ = tab[v >> 18 & 63];
         *o++ = tab[v >> 12 & 63];
         *o++ = i + 1 < n ? tab[v >> 6 & 63] : '=';
@@ -70,7 +71,8 @@ static uint8_t *png_bytes(int w, int h, const uint8_t *rgba, size_t *len)
 /* DIR/NAME.gltf (or .glb): the quad with MATERIAL (JSON of materials[0];
  * NULL: the primitive has none); PNG (LEN bytes, or NULL) is image 0 and
  * texture 0, which MATERIAL may name. Returns the path (caller frees). */
-static char *write_quad(gltf_form form, const char *name, const char *material, const uint8_t *png, size_t png_len)
+static char *write_quad(gltf_form form, const char *name, const char *material, const uint8_t *png,
+                        size_t png_len)
 {
     size_t img_off = GEOM_BYTES, bin_len = GEOM_BYTES + (form == FORM_GLB ? (png_len + 3) / 4 * 4 : 0);
     uint8_t *bin = rs_calloc(bin_len, 1);
@@ -157,7 +159,7 @@ static char *write_quad(gltf_form form, const char *name, const char *material, 
 /* ---- loading ---------------------------------------------------------------- */
 
 #define RED_MATERIAL                                                                                         \
-    "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.8,0.2,0.2,1.0],\"metallicFactor\":1.0,"             \
+    "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[0.8,0.2,0.2,1.0],\"metallicFactor\":1.0,"               \
     "\"roughnessFactor\":0.3},\"emissiveFactor\":[0.5,0.25,0.0]}"
 
 static void assert_rgb(const float *v, float r, float g, float b)
@@ -242,9 +244,9 @@ static void test_texture(void **state)
         const rs_texture *t = &s.texs[0];
         assert_int_equal(t->w[0], 2);
         assert_int_equal(t->h[0], 2);
-        assert_texel(t->pixels[0] + 0, 0, 0, 255);      /* v = 0: the bottom row */
+        assert_texel(t->pixels[0] + 0, 0, 0, 255); /* v = 0: the bottom row */
         assert_texel(t->pixels[0] + 4, 255, 255, 255);
-        assert_texel(t->pixels[0] + 8, 255, 0, 0);      /* the top row */
+        assert_texel(t->pixels[0] + 8, 255, 0, 0); /* the top row */
         assert_texel(t->pixels[0] + 12, 0, 255, 0);
         int seen = 0;
         for (uint32_t v = 0; v < s.n_verts; v++)
@@ -267,8 +269,8 @@ static void test_texture(void **state)
 static double render_albedo_error(const char *sh, const char *model, const float want[3], int *n)
 {
     char *out = rs_sprintf("%s/run-%s", g_tmp, rs_basename(model));
-    char *argv[] = {"run", "--shaders", (char *)sh, "--backend", "gl", (char *)model, "-W", "16", "-H", "16",
-                    "--frames", "1", "-o", out, NULL};
+    char *argv[] = {"run", "--shaders", (char *)sh, "--backend", "gl", (char *)model, "-W", "16",
+                    "-H",  "16",        "--frames", "1",         "-o", out,           NULL};
     rs_error_reset();
     assert_int_equal(run_main((int)RS_COUNT(argv) - 1, argv), 0);
     char *exr = rs_path_join(out, "gbuffer.exr");

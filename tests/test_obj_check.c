@@ -43,14 +43,14 @@ static void test_good(void **state)
 {
     (void)state;
     static const char *const good[] = {
-        QUAD "f 1 2 3 4\n",                                     /* a quad */
-        QUAD "f -4 -3 -2 -1\n",                                 /* relative indices, as the Cornell box */
-        "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n",          /* CR LF, as the conference room */
+        QUAD "f 1 2 3 4\n",                                    /* a quad */
+        QUAD "f -4 -3 -2 -1\n",                                /* relative indices, as the Cornell box */
+        "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n",        /* CR LF, as the conference room */
         "v 0 0 0 1\nv 1 0 0 0.5 0.5 0.5\nv 0 1e-3 0 1 1 1 1\n" /* w, colours */
         "vt 0.5\nvt 0 1\nvt 0 1 0\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\nf 1//1 2//1 3//1\nf 1/1 2/2 3/3\n",
         "# comment\n\n  \t\nmtllib m.mtl\no box\ng a b\ns off\nusemtl red\nv +1 -2. .5 # a comment\n",
         QUAD "l 1 2\np 3\nf 1 2 3 # trailing comment\n",
-        "v 1E+3 -2e-2 0",                                       /* no final line end */
+        "v 1E+3 -2e-2 0", /* no final line end */
         "",
     };
     for (size_t i = 0; i < RS_COUNT(good); i++) {
@@ -71,7 +71,8 @@ static void test_bad(void **state)
         const char *text, *want;
     } bad[] = {
         {"v 0 0 0\nv 1 0 0\nv 0 1", "m.obj:3: cannot load: v 0 1: want 3 to 7 numbers"}, /* cut file */
-        {"v 0 0 0\nv 1 0\n", "m.obj:2: cannot load: v 1 0: want 3 to 7 numbers (x y z [w], or x y z r g b), got 2"},
+        {"v 0 0 0\nv 1 0\n",
+         "m.obj:2: cannot load: v 1 0: want 3 to 7 numbers (x y z [w], or x y z r g b), got 2"},
         {"v 0 0 0 1 2 3 4 5\n", "m.obj:1: cannot load: v 0 0 0 1 2 3 4 5: want 3 to 7 numbers"},
         {"v 0 zero 0\n", "m.obj:1: cannot load: v 0 zero 0: 'zero' is not a finite number"},
         {"v 0 nan 0\n", "'nan' is not a finite number"},
@@ -86,10 +87,12 @@ static void test_bad(void **state)
         {QUAD "f 1 2 0\n", "m.obj:5: cannot load: f 1 2 0: vertex index 0 (OBJ counts from 1)"},
         {QUAD "f 1 2 5\n", "m.obj:5: cannot load: f 1 2 5: vertex index 5, only 4 so far"},
         {QUAD "f -1 -2 -5\n", "vertex index -5, only 4 so far"},
-        {"v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n", "m.obj:2: cannot load: f 1 2 3: vertex index 2, only 1 so far"},
+        {"v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n",
+         "m.obj:2: cannot load: f 1 2 3: vertex index 2, only 1 so far"},
         {QUAD "f 1 2 x\n", "vertex index 'x' is not an integer"},
         {QUAD "f 1 2 3.5\n", "vertex index '3.5' is not an integer"},
-        {QUAD "vt 0 0\nf 1/1 2/2 3/3\n", "m.obj:6: cannot load: f 1/1 2/2 3/3: texture coordinate index 2, only 1"},
+        {QUAD "vt 0 0\nf 1/1 2/2 3/3\n",
+         "m.obj:6: cannot load: f 1/1 2/2 3/3: texture coordinate index 2, only 1"},
         {QUAD "f 1// 2 3\n", "normal index missing"},
         {QUAD "f 1/ 2 3\n", "texture coordinate index missing"},
         {QUAD "vn 0 0 1\nf 1//2 2//1 3//1\n", "normal index 2, only 1 so far"},
