@@ -7,6 +7,7 @@
  * file: materials in ascending assimp index, meshes in ascending index within
  * a material, so the same file always gives the same bytes. */
 #include "mathx.h"
+#include "obj_check.h"
 #include "scene.h"
 #include "util.h"
 
@@ -359,18 +360,25 @@ static void fill_material(rs_scene *s, const struct aiScene *ai, const struct ai
     if (aiGetMaterialString(m, AI_MATKEY_NAME, &name) == aiReturn_SUCCESS)
         copy_str(out->name, sizeof out->name, name.data);
     out->texture = -1;
-    /* assimp's stand-in when the file names no material */
-    if (out->name[0] == '\0' || strcmp(out->name, AI_DEFAULT_MATERIAL_NAME) == 0) {
+    /* glTF's base colour first (what a glTF file names); the formats
+     * without one give the diffuse colour. */
+    int has_base = get_color(m, AI_MATKEY_BASE_COLOR, out->kd);
+    /* assimp's stand-in when the file names no material (an OBJ without
+     * MTL, a PLY). glTF materials need no name: one with a base colour is
+     * no stand-in, its colour must not be lost. */
+    if (strcmp(out->name, AI_DEFAULT_MATERIAL_NAME) == 0 || (out->name[0] == '\0' && !has_base)) {
         out->kd[0] = out->kd[1] = out->kd[2] = 0.8f;
         return;
     }
-    if (!get_color(m, AI_MATKEY_COLOR_DIFFUSE, out->kd) && !get_color(m, AI_MATKEY_BASE_COLOR, out->kd))
+    if (!has_base && !get_color(m, AI_MATKEY_COLOR_DIFFUSE, out->kd))
         out->kd[0] = out->kd[1] = out->kd[2] = 0.8f;
-    get_color(m, AI_MATKEY_COLOR_SPECULAR, out->ks);
+    int has_ks = get_color(m, AI_MATKEY_COLOR_SPECULAR, out->ks);
     get_color(m, AI_MATKEY_COLOR_EMISSIVE, out->ke);
+    /* Shininess only with a specular colour: assimp makes one up from
+     * glTF's roughness, which we ignore (docs/DESIGN.md, glTF materials). */
     float ns = 0.0f;
-    if (aiGetMaterialFloatArray(m, AI_MATKEY_SHININESS, &ns, NULL) == aiReturn_SUCCESS && isfinite(ns) &&
-        ns > 0.0f)
+    if (has_ks && aiGetMaterialFloatArray(m, AI_MATKEY_SHININESS, &ns, NULL) == aiReturn_SUCCESS &&
+        isfinite(ns) && ns > 0.0f)
         out->ns = ns;
     out->texture = material_texture(s, ai, m, model_dir, out->name);
 }
@@ -448,6 +456,9 @@ static const struct aiScene *import_model(const char *path)
         rs_error("%s: cannot load: %s", path, why);
         return NULL;
     }
+    /* assimp takes a cut or malformed OBJ line without a word */
+    if (strcmp(ext, "obj") == 0 && rs_obj_check_file(path) != RS_OK)
+        return NULL;
     unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
                      aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
     /* Generated normals smooth only across edges under 60 degrees, so the
