@@ -13,6 +13,9 @@
 #include "bake.h"
 #include "cli.h"
 #include "compile.h"
+#include "help.h"
+#include "paths.h"
+#include "progress.h"
 #include "util.h"
 #include "variant.h"
 
@@ -41,14 +44,12 @@ typedef struct gen_args {
     long poisson;
     long seed;
     int have_poisson;
+    int quiet; /* --quiet: no progress line */
 } gen_args;
 
 static void usage_error(const char *what, const char *value)
 {
-    rs_error("gen: %s%s%s (usage: rsmc gen [VARIANT.ini] [--preset seed] [--set key=value]... "
-             "[--mode baked|dynamic] [--glsl 450|410] [-O] [--cache DIR|--no-cache] [--sweep key=v1,v2]... "
-             "-o DIR)",
-             what, value ? ": " : "", value ? value : "");
+    rs_error("gen: %s%s%s (usage: %s)", what, value ? ": " : "", value ? value : "", rs_help_synopsis("gen"));
 }
 
 static void free_args(gen_args *a)
@@ -143,6 +144,8 @@ static int parse_args(int argc, char **argv, gen_args *a)
             a->cache = next;
         } else if (!strcmp(s, "--no-cache")) {
             a->no_cache = 1;
+        } else if (!strcmp(s, "--quiet")) {
+            a->quiet = 1;
         } else if (!strcmp(s, "--sweep")) {
             NEED_VALUE();
             if (parse_sweep(a, next) != RS_OK)
@@ -179,7 +182,10 @@ static int parse_args(int argc, char **argv, gen_args *a)
 
 /* ---- templates folder ------------------------------------------------------ */
 
-/* RSMC_TEMPLATES, else ../templates next to the executable, else ./templates. */
+/* RSMC_TEMPLATES, else the data folder "templates" of src/paths.h (an
+ * installed rsmc's share/rsmc/templates, the build tree's templates/, or
+ * ./templates). The display name is "templates" whichever is found, so the
+ * emitted files are the same bytes from an installed and an in-tree rsmc. */
 static int find_templates(char **dir, char **display)
 {
     const char *env = getenv("RSMC_TEMPLATES");
@@ -192,30 +198,14 @@ static int find_templates(char **dir, char **display)
         *display = rs_strdup(env);
         return RS_OK;
     }
-    char exe[4096];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n > 0) {
-        exe[n] = 0;
-        char *bin = rs_dirname(exe);
-        char *up = rs_path_join(bin, "../templates");
-        char *probe = rs_path_join(up, "common.glsl");
-        int ok = rs_file_exists(probe);
-        free(probe);
-        free(bin);
-        if (ok) {
-            *dir = up;
-            *display = rs_strdup("templates");
-            return RS_OK;
-        }
-        free(up);
+    *dir = rs_data_dir("templates", "common.glsl");
+    if (!*dir) {
+        rs_error("templates: folder not found (../share/rsmc/templates or ../templates next to the "
+                 "executable, ./templates); set RSMC_TEMPLATES=DIR");
+        return RS_ERR;
     }
-    if (rs_file_exists("templates/common.glsl")) {
-        *dir = rs_strdup("templates");
-        *display = rs_strdup("templates");
-        return RS_OK;
-    }
-    rs_error("templates: folder not found next to the executable (../templates); set RSMC_TEMPLATES=DIR");
-    return RS_ERR;
+    *display = rs_strdup("templates");
+    return RS_OK;
 }
 
 /* ---- cache -------------------------------------------------------------------- */
@@ -352,6 +342,7 @@ typedef struct pool {
     int n_jobs;
     int next;
     pthread_mutex_t lock;
+    rs_progress *progress; /* stepped once per finished variant */
 } pool;
 
 static int run_job(const pool *p, job *j)
@@ -389,6 +380,7 @@ static void *worker(void *arg)
         if (i < 0)
             break;
         p->jobs[i].rc = run_job(p, &p->jobs[i]);
+        rs_progress_step(p->progress);
     }
     return NULL;
 }
@@ -544,9 +536,18 @@ static int gen_run(const gen_args *a)
                          .optimize = a->optimize};
         char bid[17];
         build_id(bid);
-        pool p = {
-            .o = &o, .cache = cache, .build_id = bid, .root = st.tmp_dir, .jobs = jobs, .n_jobs = n_jobs};
+        rs_progress prog;
+        /* a single variant takes a second: a line only for a sweep */
+        rs_progress_begin(&prog, "gen --sweep", "variants", a->n_sweeps ? n_jobs : 0, a->quiet);
+        pool p = {.o = &o,
+                  .cache = cache,
+                  .build_id = bid,
+                  .root = st.tmp_dir,
+                  .jobs = jobs,
+                  .n_jobs = n_jobs,
+                  .progress = &prog};
         rc = run_pool(&p);
+        rs_progress_end(&prog);
         if (rc == RS_OK && a->n_sweeps)
             rc = write_index(a, jobs, combo, n_jobs, st.tmp_dir);
         if (rc == RS_OK)

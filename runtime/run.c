@@ -15,9 +15,12 @@
 
 #include "backend.h"
 #include "cli.h"
+#include "help.h"
 #include "image.h"
 #include "manifest.h"
 #include "mathx.h"
+#include "paths.h"
+#include "progress.h"
 #include "scene.h"
 #include "util.h"
 
@@ -33,15 +36,9 @@ typedef struct run_args {
     int width_set, height_set;
     int frames;
     int validate;
-    int glsl; /* --glsl 450|410 (gl only) */
+    int glsl;  /* --glsl 450|410 (gl only) */
+    int quiet; /* --quiet: no progress line for --frames */
 } run_args;
-
-static void run_usage(void)
-{
-    fputs("usage: rsmc run --shaders DIR --backend gl|vk|gl-spirv|null SCENE.ini|MODEL [-W w] [-H h]\n"
-          "                [--frames N] [--validate] [--inputs-from RUN] [--glsl 450|410] -o DIR\n",
-          stderr);
-}
 
 /* ---- parse ------------------------------------------------------------------ */
 
@@ -105,11 +102,10 @@ static int parse_args(int argc, char **argv, run_args *a)
             i++;
         } else if (!strcmp(s, "--validate")) {
             a->validate = 1;
-        } else if (!strcmp(s, "-h") || !strcmp(s, "--help")) {
-            run_usage();
-            return RS_ERR;
+        } else if (!strcmp(s, "--quiet")) {
+            a->quiet = 1;
         } else if (s[0] == '-' && s[1]) {
-            rs_error("run: unknown option '%s'", s);
+            rs_error("run: unknown option '%s' (usage: %s)", s, rs_help_synopsis("run"));
             return RS_ERR;
         } else if (a->scene) {
             rs_error("run: more than one scene ('%s' and '%s')", a->scene, s);
@@ -456,6 +452,22 @@ static void keep_freed_heap(void)
 #endif
 }
 
+/* The N timed frames, with a progress line on a terminal (run.json and
+ * stdout are the same either way). */
+static int render_frames(const run_args *a, const rt_backend *be, rt_device *dev, const rs_frame_ubo *fu,
+                         int first_pass, run_stats *st, int n_passes)
+{
+    rs_progress prog;
+    rs_progress_begin(&prog, "run", "frames", a->frames > 1 ? a->frames : 0, a->quiet);
+    int rc = RS_OK;
+    for (int f = 0; f < a->frames && rc == RS_OK; f++) {
+        rc = be->render(dev, fu, first_pass, st->ms + (size_t)f * (size_t)n_passes);
+        rs_progress_step(&prog);
+    }
+    rs_progress_end(&prog);
+    return rc;
+}
+
 int run_main(int argc, char **argv)
 {
     double t0 = rs_now();
@@ -474,6 +486,7 @@ int run_main(int argc, char **argv)
     run_stats st = {0};
     int have_m = 0, have_sc = 0, staged = 0, rc = RS_ERR;
     float *buf = NULL;
+    char *scene_path = NULL;
 
     /* validate */
     const rt_backend *be = rt_backend_find(a.backend);
@@ -495,6 +508,11 @@ int run_main(int argc, char **argv)
         goto done;
     }
     memset(&sc, 0, sizeof sc);
+    /* a bundled scene name ("cornell") becomes its path, which run.json
+     * records, so that ref finds the scene again from any folder */
+    if (rs_scene_find(a.scene, &scene_path) != RS_OK)
+        goto done;
+    a.scene = scene_path;
     if (rs_scene_load(a.scene, &sc) != RS_OK)
         goto done;
     have_sc = 1;
@@ -576,9 +594,8 @@ int run_main(int argc, char **argv)
      * drivers compile shader variants and fault in memory on first use. */
     if (a.frames > 1 && be->render(dev, &fu, first_pass, st.ms) != RS_OK)
         goto done;
-    for (int f = 0; f < a.frames; f++)
-        if (be->render(dev, &fu, first_pass, st.ms + (size_t)f * (size_t)m.n_passes) != RS_OK)
-            goto done;
+    if (render_frames(&a, be, dev, &fu, first_pass, &st, m.n_passes) != RS_OK)
+        goto done;
 
     /* read back every attachment of every pass, in file order */
     size_t max_px = (size_t)(w > rsm ? w : rsm) * (size_t)(h > rsm ? h : rsm);
@@ -636,6 +653,7 @@ done:
         for (int k = 0; k < m.passes[i].n_outputs; k++)
             rs_layer_free(&inputs[i][k]);
     free(buf);
+    free(scene_path);
     free(st.ms);
     if (have_sc)
         rs_scene_free(&sc);

@@ -25,7 +25,10 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "help.h"
 #include "manifest.h"
+#include "paths.h"
+#include "progress.h"
 #include "util.h"
 
 extern char **environ;
@@ -69,6 +72,7 @@ typedef struct bench_ctx {
     rs_buf md;
     rs_buf devmd; /* device lines, appended to md last */
     long peak_rss_kb;
+    rs_progress progress;    /* one step per rsmc child (gen or run) */
     char *seed, *dyn, *half; /* generated variants */
     int n_passes;            /* the seed variant's passes, in order */
     char passes[RT_MAX_PASSES][32];
@@ -97,6 +101,8 @@ static int spawn_wait(bench_ctx *b, char *const argv[], const char *log, double 
         *secs = rs_now() - t0;
     if (ru.ru_maxrss > b->peak_rss_kb)
         b->peak_rss_kb = ru.ru_maxrss;
+    if (!strcmp(argv[0], b->self))
+        rs_progress_step(&b->progress);
     return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
 }
 
@@ -483,9 +489,12 @@ static cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *b
     return e;
 }
 
+/* The bundled scene NAME (a path inside the scenes folder) wherever rsmc is
+ * run from or installed (src/paths.h). */
 static char *scene_path(const char *name)
 {
-    return rs_sprintf("scenes/%s", name);
+    char *p = NULL;
+    return rs_scene_find(name, &p) == RS_OK ? p : rs_strdup(name);
 }
 
 /* ------------------------------------------------------------ generator */
@@ -860,27 +869,48 @@ static void bench_triangles(bench_ctx *b)
 /* ------------------------------------------------------------ command */
 
 typedef struct bench_args {
-    int quick, gen_only;
+    int quick, gen_only, quiet;
     const char *dir;
 } bench_args;
 
 static int parse_args(int argc, char **argv, bench_args *a)
 {
-    a->quick = a->gen_only = 0;
+    a->quick = a->gen_only = a->quiet = 0;
     a->dir = "build/bench";
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--quick"))
             a->quick = 1;
         else if (!strcmp(argv[i], "--gen-only"))
             a->gen_only = 1;
+        else if (!strcmp(argv[i], "--quiet"))
+            a->quiet = 1;
         else if (!strcmp(argv[i], "-o") && i + 1 < argc)
             a->dir = argv[++i];
         else {
-            rs_error("bench: unknown argument '%s' (want --quick, --gen-only, -o DIR)", argv[i]);
+            rs_error("bench: unknown argument '%s' (usage: %s)", argv[i], rs_help_synopsis("bench"));
             return RS_ERR;
         }
     }
     return RS_OK;
+}
+
+/* How many rsmc children the bench will start, for the progress line's
+ * "n/N": the counts of bench_gen and bench_runs. An estimate only (a skipped
+ * measurement starts fewer; the line raises N if it runs over). */
+static int planned_children(const bench_args *a)
+{
+    int reps = a->quick ? 1 : 5, rounds = a->quick ? 1 : AB_MAX_ROUNDS, sizes = a->quick ? 1 : MAX_SIZES;
+    int n = reps + 1 + reps + (a->quick ? 0 : 1); /* cold, fill, cached, sweep */
+    if (a->gen_only)
+        return n;
+    n += 2 + sizes * N_BACKENDS + N_BACKENDS * 2 * rounds + 2 * 2 * rounds; /* variants, sizes, baked, formats */
+    if (!a->quick) {
+        int sweeps = 0;
+        for (int i = 0; i < N_MEASURES; i++)
+            sweeps += measures[i].kind == M_SWEEP;
+        n += sweeps * SWEEP_VALS * 3 + 2 * 4; /* gen + gl + vk per value; triangles */
+    }
+    return n;
 }
 
 /* Own executable, output and scratch folders, the JSON root and the
@@ -979,13 +1009,16 @@ int bench_main(int argc, char **argv)
         return RS_EXIT_BAD_INPUT;
     bench_ctx b;
     memset(&b, 0, sizeof b);
+    rs_progress_begin(&b.progress, "bench", "runs", planned_children(&a), a.quiet);
     int rc = RS_EXIT_BAD_INPUT;
     if (bench_init(&b, &a) != RS_OK || bench_gen(&b) != RS_OK)
         goto done;
     if (!a.gen_only && bench_runs(&b) != RS_OK)
         goto done;
+    rs_progress_end(&b.progress);
     rc = bench_write(&b) == RS_OK ? 0 : RS_EXIT_BAD_INPUT;
 done:
+    rs_progress_end(&b.progress);
     bench_free(&b, rc == 0);
     return rc;
 }

@@ -31,6 +31,7 @@
 #include <ini.h>
 
 #include "cli.h"
+#include "help.h"
 #include "diffcore.h"
 #include "image.h"
 #include "report.h"
@@ -223,8 +224,7 @@ static int write_heat(const char *path, const float *err, int w, int h)
 
 static void usage_err(const char *msg, const char *arg)
 {
-    rs_error("diff: %s%s%s (usage: rsmc diff RUN_A RUN_B [-o DIR] [--tolerances FILE.ini] [--same])", msg,
-             arg ? " " : "", arg ? arg : "");
+    rs_error("diff: %s%s%s (usage: %s)", msg, arg ? " " : "", arg ? arg : "", rs_help_synopsis("diff"));
 }
 
 static void add_row(rs_diff_result *r, int *cap, const rs_diff_row *row)

@@ -1,51 +1,68 @@
-/* main.c — rsmc: one command, subcommands gen, run, diff, ref, bench. */
+/* main.c — rsmc: one command, subcommands gen, run, diff, ref, bench, help.
+ * Help and --version are answered here, before any command parses its
+ * arguments, so `rsmc CMD --help` works whatever else is on the line. */
 #include <stdio.h>
 #include <string.h>
 
 #include "cli.h"
+#include "help.h"
 #include "util.h"
 
-static void usage(FILE *f)
+typedef int (*cmd_fn)(int argc, char **argv);
+
+static cmd_fn find_cmd(const char *name)
 {
-    fputs("usage: rsmc gen   [VARIANT.ini] [--preset seed] [--set key=value]... [--mode baked|dynamic]\n"
-          "                  [--glsl 450|410] [-O] [--cache DIR | --no-cache] [--sweep key=v1,v2,...]... -o "
-          "DIR\n"
-          "       rsmc gen   --poisson N [--seed S]\n"
-          "       rsmc run   --shaders DIR --backend gl|vk|gl-spirv SCENE.ini|MODEL [-W w -H h]\n"
-          "                  [--frames N] [--validate] [--inputs-from RUN] -o DIR\n"
-          "       rsmc diff  RUN_A RUN_B [-o DIR] [--tolerances FILE.ini] [--same]\n"
-          "       rsmc ref   RUN [-o DIR] [--full | --samples N] [--seed S] [--tolerances FILE.ini]\n"
-          "       rsmc bench [--quick] [-o DIR]\n"
-          "       rsmc --version\n",
-          f);
+    static const struct {
+        const char *name;
+        cmd_fn fn;
+    } cmds[] = {{"gen", gen_main}, {"run", run_main}, {"diff", diff_main}, {"ref", ref_main}, {"bench", bench_main}};
+    for (size_t i = 0; i < RS_COUNT(cmds); i++)
+        if (!strcmp(cmds[i].name, name))
+            return cmds[i].fn;
+    return NULL;
+}
+
+static int is_help(const char *s)
+{
+    return !strcmp(s, "-h") || !strcmp(s, "--help");
+}
+
+/* `rsmc help [CMD]`: exit 0, or 2 for a command that does not exist. */
+static int help_main(int argc, char **argv)
+{
+    if (argc > 2) {
+        rs_error("help: want at most one command, got '%s' and '%s'", argv[1], argv[2]);
+        return RS_EXIT_BAD_INPUT;
+    }
+    if (rs_help_print(stdout, argc > 1 ? argv[1] : NULL) != RS_OK) {
+        rs_error("help: unknown command '%s' (want gen, run, diff, ref or bench)", argv[1]);
+        return RS_EXIT_BAD_INPUT;
+    }
+    return 0;
 }
 
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        usage(stderr);
+        rs_help_print(stderr, NULL);
         return RS_EXIT_BAD_INPUT;
     }
     const char *cmd = argv[1];
-    if (!strcmp(cmd, "gen"))
-        return gen_main(argc - 1, argv + 1);
-    if (!strcmp(cmd, "run"))
-        return run_main(argc - 1, argv + 1);
-    if (!strcmp(cmd, "diff"))
-        return diff_main(argc - 1, argv + 1);
-    if (!strcmp(cmd, "ref"))
-        return ref_main(argc - 1, argv + 1);
-    if (!strcmp(cmd, "bench"))
-        return bench_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "--version")) {
-        printf("rsmc %s\n", RS_VERSION);
+        rs_version_print(stdout);
         return 0;
     }
-    if (!strcmp(cmd, "-h") || !strcmp(cmd, "--help")) {
-        usage(stdout);
-        return 0;
+    if (is_help(cmd))
+        return help_main(1, argv + 1);
+    if (!strcmp(cmd, "help"))
+        return help_main(argc - 1, argv + 1);
+    cmd_fn fn = find_cmd(cmd);
+    if (!fn) {
+        rs_error("unknown command '%s' (want gen, run, diff, ref, bench or help)", cmd);
+        return RS_EXIT_BAD_INPUT;
     }
-    rs_error("unknown command '%s' (want gen, run, diff, ref or bench)", cmd);
-    usage(stderr);
-    return RS_EXIT_BAD_INPUT;
+    for (int i = 2; i < argc; i++)
+        if (is_help(argv[i]))
+            return help_main(2, argv);
+    return fn(argc - 1, argv + 1);
 }

@@ -33,6 +33,7 @@
 
 #include "cli.h"
 #include "diffcore.h"
+#include "help.h"
 #include "image.h"
 #include "manifest.h"
 #include "mathx.h"
@@ -561,9 +562,7 @@ static int parse_args(int argc, char **argv, ref_args *a)
         if (!strcmp(s, "-o") || !strcmp(s, "--tolerances") || !strcmp(s, "--samples") ||
             !strcmp(s, "--seed")) {
             if (!has_v) {
-                rs_error("ref: %s: missing value (usage: rsmc ref RUN [-o DIR] [--full | --samples N] "
-                         "[--seed S] [--tolerances FILE.ini])",
-                         s);
+                rs_error("ref: %s: missing value (usage: %s)", s, rs_help_synopsis("ref"));
                 return RS_ERR;
             }
             const char *v = argv[++i];
@@ -583,8 +582,7 @@ static int parse_args(int argc, char **argv, ref_args *a)
         } else if (!strcmp(s, "--full")) {
             a->full = 1;
         } else if (s[0] == '-' && s[1]) {
-            rs_error(
-                "ref: unknown option %s (usage: rsmc ref RUN [-o DIR] [--full | --samples N] [--seed S])", s);
+            rs_error("ref: unknown option %s (usage: %s)", s, rs_help_synopsis("ref"));
             return RS_ERR;
         } else if (!a->run) {
             a->run = s;
@@ -594,7 +592,7 @@ static int parse_args(int argc, char **argv, ref_args *a)
         }
     }
     if (!a->run) {
-        rs_error("ref: want a run folder (usage: rsmc ref RUN [-o DIR] [--full | --samples N] [--seed S])");
+        rs_error("ref: want a run folder (usage: %s)", rs_help_synopsis("ref"));
         return RS_ERR;
     }
     return RS_OK;
