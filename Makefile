@@ -4,6 +4,18 @@ CC      ?= cc
 WERROR  ?= 0
 SAN     ?=
 OPT     ?= -O2
+# V=1 prints every compiler command line; by default one "CC file" line each
+V       ?= 0
+ifeq ($(V),1)
+Q       :=
+say      = @true
+else
+Q       := @
+say      = @printf '  %-6s %s\n' $(1) $(2)
+endif
+# make install PREFIX=/usr/local DESTDIR= (docs/rsmc.1, README "Install")
+PREFIX  ?= /usr/local
+DESTDIR ?=
 
 PKGS    := glslang SPIRV-Tools assimp OpenEXR libpng libcjson inih libxxhash egl opengl
 WARN    := -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wformat=2 \
@@ -27,7 +39,7 @@ TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 FUZZ_SRC := $(sort $(wildcard tests/fuzz/fuzz_*.c))
 
-.PHONY: all deps demo test asan tsan tsan-run bench fuzz fuzz-run test-asan-run format-check check-layers clean tests
+.PHONY: all deps demo install uninstall test asan tsan tsan-run bench fuzz fuzz-run test-asan-run format-check check-layers clean tests
 all: deps $(BUILD)/rsmc
 
 deps:
@@ -36,24 +48,29 @@ deps:
 # order-only: with -j the packages are installed before anything compiles
 $(BUILD)/obj/%.o: %.c | deps
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
+	$(call say,CC,$<)
+	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
 
 $(BUILD)/librsmc.a: $(LIB_OBJ)
 	@rm -f $@
-	ar rcs $@ $^
+	$(call say,AR,$@)
+	$(Q)ar rcs $@ $^
 
 $(BUILD)/rsmc: $(BUILD)/obj/src/main.o $(BUILD)/librsmc.a
-	$(CC) $(CFLAGS) $^ -o $@ $(LDLIBS)
+	$(call say,LD,$@)
+	$(Q)$(CC) $(CFLAGS) $^ -o $@ $(LDLIBS)
 
 $(BUILD)/tests/%: tests/%.c $(BUILD)/librsmc.a
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) $< -o $@ $(BUILD)/librsmc.a $(LDLIBS) $(TEST_LDLIBS)
+	$(call say,CC,$@)
+	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) $< -o $@ $(BUILD)/librsmc.a $(LDLIBS) $(TEST_LDLIBS)
 
 # the fuzz targets, with a plain main() for replaying corpora in `make test`
 REPLAY_BIN := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/replay/%)
 $(BUILD)/replay/%: tests/fuzz/%.c tests/fuzz/driver.c $(BUILD)/librsmc.a
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) $< tests/fuzz/driver.c -o $@ $(BUILD)/librsmc.a $(LDLIBS)
+	$(call say,CC,$@)
+	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) $< tests/fuzz/driver.c -o $@ $(BUILD)/librsmc.a $(LDLIBS)
 
 tests: $(BUILD)/rsmc $(TEST_BIN) $(REPLAY_BIN)
 
@@ -94,6 +111,31 @@ demo: all
 bench: all
 	@bash scripts/bench.sh $(BUILD)
 
+# ---- install: the binary, its data (found from bin/../share/rsmc, src/paths.h),
+# the man page and the bash completion; uninstall removes exactly these files
+# and then the folders of share/rsmc if they are empty.
+I_BIN   := $(DESTDIR)$(PREFIX)/bin
+I_DATA  := $(DESTDIR)$(PREFIX)/share/rsmc
+I_MAN   := $(DESTDIR)$(PREFIX)/share/man/man1
+I_COMP  := $(DESTDIR)$(PREFIX)/share/bash-completion/completions
+I_TMPL  := $(sort $(wildcard templates/*))
+I_SCN   := $(sort $(wildcard scenes/*.ini scenes/README.md))
+I_CBOX  := $(sort $(wildcard scenes/cornell-box/*))
+
+install: all
+	install -d $(I_BIN) $(I_DATA)/templates $(I_DATA)/scenes/cornell-box $(I_MAN) $(I_COMP)
+	install -m 755 $(BUILD)/rsmc $(I_BIN)/rsmc
+	install -m 644 $(I_TMPL) $(I_DATA)/templates
+	install -m 644 $(I_SCN) $(I_DATA)/scenes
+	install -m 644 $(I_CBOX) $(I_DATA)/scenes/cornell-box
+	install -m 644 docs/rsmc.1 $(I_MAN)/rsmc.1
+	install -m 644 scripts/rsmc.bash-completion $(I_COMP)/rsmc
+
+uninstall:
+	rm -f $(I_BIN)/rsmc $(I_MAN)/rsmc.1 $(I_COMP)/rsmc
+	rm -f $(addprefix $(I_DATA)/,$(I_TMPL) $(I_SCN) $(I_CBOX))
+	rmdir $(I_DATA)/templates $(I_DATA)/scenes/cornell-box $(I_DATA)/scenes $(I_DATA) 2>/dev/null || true
+
 # libFuzzer targets (clang, ASan + UBSan): make fuzz FUZZ_SECONDS=N
 FUZZ_SECONDS ?= 30
 FUZZ_BIN := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
@@ -104,7 +146,8 @@ fuzz:
 
 $(BUILD)/fuzz/%: tests/fuzz/%.c $(BUILD)/librsmc.a
 	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS) $(CFLAGS) -fsanitize=fuzzer $< -o $@ $(BUILD)/librsmc.a $(LDLIBS)
+	$(call say,CC,$@)
+	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) -fsanitize=fuzzer $< -o $@ $(BUILD)/librsmc.a $(LDLIBS)
 
 fuzz-run: $(FUZZ_BIN)
 	@BUILD=$(BUILD) FUZZ_SECONDS=$(FUZZ_SECONDS) bash scripts/fuzz.sh

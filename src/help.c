@@ -2,7 +2,10 @@
  * report (see help.h). Wording here is the reference for docs/rsmc.1. */
 #include "help.h"
 
+#include <stdlib.h>
 #include <string.h>
+
+#include "paths.h"
 
 #include <OpenEXR/openexr_base.h>
 #include <assimp/version.h>
@@ -176,6 +179,7 @@ static void print_top(FILE *f)
     for (size_t i = 0; i < RS_COUNT(cmds); i++)
         fprintf(f, "  %-22s %s\n", cmds[i].name, cmds[i].brief);
     fputs("  help [COMMAND]         this help, or a command's options and defaults\n"
+          "  help scenes            the bundled scene names and their files\n"
           "  --version              rsmc's version and the library versions it was built with\n"
           "\n"
           "A typical session (cornell is the bundled Cornell box):\n"
@@ -199,10 +203,36 @@ static void print_top(FILE *f)
           f);
 }
 
+/* `rsmc help scenes`: each bundled name and the file it stands for, one a
+ * line (the bash completion reads the first column). */
+static void print_scenes(FILE *f)
+{
+    char *names = rs_scene_names();
+    fputs("bundled scenes (rsmc run ... NAME; a path that exists wins over a name):\n", f);
+    for (char *tok = names, *end; *tok; tok = end) {
+        end = strstr(tok, ", ");
+        if (end) {
+            *end = 0;
+            end += 2;
+        } else {
+            end = tok + strlen(tok);
+        }
+        char *path = NULL;
+        if (rs_scene_find(tok, &path) == RS_OK)
+            fprintf(f, "  %-12s %s\n", tok, path);
+        free(path);
+    }
+    free(names);
+}
+
 rs_result rs_help_print(FILE *f, const char *cmd)
 {
     if (!cmd) {
         print_top(f);
+        return RS_OK;
+    }
+    if (!strcmp(cmd, "scenes")) {
+        print_scenes(f);
         return RS_OK;
     }
     const help_cmd *c = find_cmd(cmd);

@@ -27,7 +27,8 @@ const char *rs_help_synopsis(const char *cmd);
 int rs_help_options(const char *cmd, const rs_help_opt **opts);
 
 /* Prints the help of CMD (NULL: the top level: commands, environment, exit
- * status) to F. RS_ERR, printing nothing, when CMD is no command. */
+ * status; "scenes": the bundled scene names and files) to F. RS_ERR,
+ * printing nothing, when CMD is neither. */
 rs_result rs_help_print(FILE *f, const char *cmd);
 
 /* Prints "rsmc VERSION" and then, one per line, the versions of the

@@ -35,7 +35,7 @@ static int help_main(int argc, char **argv)
         return RS_EXIT_BAD_INPUT;
     }
     if (rs_help_print(stdout, argc > 1 ? argv[1] : NULL) != RS_OK) {
-        rs_error("help: unknown command '%s' (want gen, run, diff, ref or bench)", argv[1]);
+        rs_error("help: unknown command '%s' (want gen, run, diff, ref, bench or scenes)", argv[1]);
         return RS_EXIT_BAD_INPUT;
     }
     return 0;
