@@ -191,3 +191,22 @@ PY
 else
     skip "progress line on a terminal" "script(1) is not installed (scripts/deps.sh installs bsdutils)"
 fi
+
+# ---- quiet build lines, make V=1, the demo's summary ---------------------------------
+make --no-print-directory BUILD="$T/b" "$T/b/obj/src/mathx.o" >"$T/mk" 2>&1
+check "make: one 'CC file' line per object by default" bash -c '[ "$(cat "$1")" = "  CC     src/mathx.c" ]' _ "$T/mk"
+rm -f "$T/b/obj/src/mathx.o"
+make --no-print-directory V=1 BUILD="$T/b" "$T/b/obj/src/mathx.o" >"$T/mk" 2>&1
+check "make V=1: the compiler command line" grep -qE -- "-c src/mathx.c -o $T/b/obj/src/mathx.o$" "$T/mk"
+DEMO_OUT="$T/demo" DEMO_SIZE=32 bash scripts/demo.sh "$BUILD" >"$T/demo.out" 2>&1
+rc=$?
+check "demo: exit 0, at most 12 lines ($(grep -c '' "$T/demo.out"))" test $rc -eq 0 -a "$(grep -c '' "$T/demo.out")" -le 12
+check "demo: the overviews, the report and the verdict, each path real" python3 - "$T/demo.out" <<'PY'
+import os, re, sys
+t = open(sys.argv[1]).read()
+for key in ["overview (gl)", "overview (vk)", "report"]:
+    m = re.search("^" + re.escape(key) + r": +(\S+)$", t, re.M)
+    assert m and os.path.isfile(m.group(1)), (key, t)
+assert re.search(r"^diff verdict: +gl and vk agree within tolerance \(diff: \d+ attachments", t, re.M), t
+assert "rsmc: " not in t and " -o " not in t, t
+PY
