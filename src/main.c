@@ -44,7 +44,7 @@ static int help_main(int argc, char **argv)
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        rs_help_print(stderr, NULL);
+        rs_error("no command (want gen, run, diff, ref, bench or help; rsmc help lists their options)");
         return RS_EXIT_BAD_INPUT;
     }
     const char *cmd = argv[1];

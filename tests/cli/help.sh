@@ -42,6 +42,7 @@ check "top help names the environment variables" \
     bash -c 'for v in RSMC_TEMPLATES RSMC_SCENES XDG_CACHE_HOME RSMC_NULL_DELAY_MS; do grep -q "$v" "$1" || exit 1; done' _ "$T/top"
 check_err "help of an unknown command: one line" "help: unknown command 'nope'" "$RSMC" help nope
 check_err "an unknown command: one line" "unknown command 'nope'" "$RSMC" nope
+check_err "no command: one line" "no command \(want gen, run" "$RSMC"
 
 # ---- the option tables against the parsers, their sources and the man page ---
 # opt_flags CMD : "FLAG VALUE" per option of the help page (VALUE "" for none)
