@@ -468,196 +468,252 @@ static int render_frames(const run_args *a, const rt_backend *be, rt_device *dev
     return rc;
 }
 
-int run_main(int argc, char **argv)
-{
-    double t0 = rs_now();
-    keep_freed_heap();
+/* Everything one run holds; run_ctx_free releases all of it (one cleanup
+ * path for every step below). */
+typedef struct run_ctx {
     run_args a;
-    if (parse_args(argc, argv, &a) != RS_OK)
-        return RS_EXIT_BAD_INPUT;
-
+    const rt_backend *be;
     rt_manifest m;
     rs_scene sc;
-    rs_stage stage = {0};
-    rt_device *dev = NULL;
-    rs_layer *layers[RT_MAX_PASSES] = {0};
+    int have_m, have_sc;
+    char *scene_path;
+    int w, h, rsm;
+    int first_pass; /* passes before it come from --inputs-from */
     rs_layer inputs[RT_MAX_PASSES][RT_MAX_ATTACHMENTS];
-    int n_inputs_loaded = 0;
-    run_stats st = {0};
-    int have_m = 0, have_sc = 0, staged = 0, rc = RS_ERR;
-    float *buf = NULL;
-    char *scene_path = NULL;
+    int n_inputs_loaded;
+    rs_stage stage;
+    int staged;
+    rt_device *dev;
+    run_stats st;
+    rs_layer *layers[RT_MAX_PASSES];
+    double t0;
+} run_ctx;
 
-    /* validate */
-    const rt_backend *be = rt_backend_find(a.backend);
-    if (!be) {
-        rs_error("run: --backend %s: unknown backend, want gl, vk, gl-spirv or null", a.backend);
-        return RS_EXIT_BAD_INPUT;
+static void run_ctx_free(run_ctx *c)
+{
+    if (c->dev)
+        c->be->destroy(c->dev);
+    if (c->staged)
+        rs_stage_abort(&c->stage);
+    for (int i = 0; i < RT_MAX_PASSES; i++)
+        if (c->layers[i])
+            rs_layers_free(c->layers[i], c->m.passes[i].n_outputs);
+    for (int i = 0; i < c->n_inputs_loaded; i++)
+        for (int k = 0; k < c->m.passes[i].n_outputs; k++)
+            rs_layer_free(&c->inputs[i][k]);
+    free(c->scene_path);
+    free(c->st.ms);
+    if (c->have_sc)
+        rs_scene_free(&c->sc);
+    if (c->have_m)
+        rt_manifest_free(&c->m);
+}
+
+/* ---- validate: backend, manifest, scene, sizes, memory, --inputs-from ---- */
+
+static int load_manifest(run_ctx *c)
+{
+    c->be = rt_backend_find(c->a.backend);
+    if (!c->be) {
+        rs_error("run: --backend %s: unknown backend, want gl, vk, gl-spirv or null", c->a.backend);
+        return RS_ERR;
     }
-    memset(&m, 0, sizeof m);
-    if (rt_manifest_load(a.shaders, &m) != RS_OK)
-        goto done;
-    have_m = 1;
-    if (m.n_passes < 1) {
-        rs_error("%s/manifest.json: passes: empty pass list", a.shaders);
-        goto done;
+    if (rt_manifest_load(c->a.shaders, &c->m) != RS_OK)
+        return RS_ERR;
+    c->have_m = 1;
+    if (c->m.n_passes < 1) {
+        rs_error("%s/manifest.json: passes: empty pass list", c->a.shaders);
+        return RS_ERR;
     }
-    if (a.glsl == 410 && !m.passes[0].vert.glsl410) {
+    if (c->a.glsl == 410 && !c->m.passes[0].vert.glsl410) {
         rs_error("%s/manifest.json: glsl_versions: no GLSL 4.10 sources, want a folder from gen --glsl 410",
-                 a.shaders);
-        goto done;
+                 c->a.shaders);
+        return RS_ERR;
     }
-    memset(&sc, 0, sizeof sc);
+    return RS_OK;
+}
+
+static int check_range(const char *file, const char *key, int v)
+{
+    if (v >= 1 && v <= RUN_MAX_SIZE)
+        return RS_OK;
+    rs_error("%s: %s=%d: want 1..%d", file, key, v, RUN_MAX_SIZE);
+    return RS_ERR;
+}
+
+static int load_scene_and_sizes(run_ctx *c)
+{
     /* a bundled scene name ("cornell") becomes its path, which run.json
      * records, so that ref finds the scene again from any folder */
-    if (rs_scene_find(a.scene, &scene_path) != RS_OK)
-        goto done;
-    a.scene = scene_path;
-    if (rs_scene_load(a.scene, &sc) != RS_OK)
-        goto done;
-    have_sc = 1;
-    int w = a.width_set ? a.width : sc.width, h = a.height_set ? a.height : sc.height;
-    if (w < 1 || w > RUN_MAX_SIZE) {
-        rs_error("%s: width=%d: want 1..%d", a.scene, w, RUN_MAX_SIZE);
-        goto done;
-    }
-    if (h < 1 || h > RUN_MAX_SIZE) {
-        rs_error("%s: height=%d: want 1..%d", a.scene, h, RUN_MAX_SIZE);
-        goto done;
-    }
-    int rsm = m.params.rsm_size;
-    if (rsm < 1 || rsm > RUN_MAX_SIZE) {
-        rs_error("%s/manifest.json: rsm.size=%d: want 1..%d", a.shaders, rsm, RUN_MAX_SIZE);
-        goto done;
-    }
-    if (check_memory(&a, &m, w, h, rsm) != RS_OK)
-        goto done;
-    int first_pass = 0;
-    if (a.inputs_from) {
-        /* The scene passes come from RUN; rendering resumes after them. */
-        if (scene_prefix(&m, a.shaders, &first_pass) != RS_OK)
-            goto done;
-        for (int i = 0; i < first_pass; i++) {
-            int pw, ph;
-            pass_size(&m.passes[i], w, h, rsm, &pw, &ph);
-            if (load_inputs(a.inputs_from, &m.passes[i], pw, ph, inputs[i]) != RS_OK)
-                goto done;
-            n_inputs_loaded++;
-        }
-    }
+    if (rs_scene_find(c->a.scene, &c->scene_path) != RS_OK)
+        return RS_ERR;
+    c->a.scene = c->scene_path;
+    if (rs_scene_load(c->a.scene, &c->sc) != RS_OK)
+        return RS_ERR;
+    c->have_sc = 1;
+    c->w = c->a.width_set ? c->a.width : c->sc.width;
+    c->h = c->a.height_set ? c->a.height : c->sc.height;
+    c->rsm = c->m.params.rsm_size;
+    char mpath[1100];
+    snprintf(mpath, sizeof mpath, "%s/manifest.json", c->a.shaders);
+    if (check_range(c->a.scene, "width", c->w) != RS_OK || check_range(c->a.scene, "height", c->h) != RS_OK ||
+        check_range(mpath, "rsm.size", c->rsm) != RS_OK)
+        return RS_ERR;
+    return check_memory(&c->a, &c->m, c->w, c->h, c->rsm);
+}
 
-    /* act */
-    if (rs_stage_begin(&stage, a.out) != RS_OK)
-        goto done;
-    staged = 1;
-    char *pngdir = rs_path_join(stage.tmp_dir, "png");
+/* --inputs-from: the scene passes come from RUN; rendering resumes after them. */
+static int load_inputs_from(run_ctx *c)
+{
+    if (!c->a.inputs_from)
+        return RS_OK;
+    if (scene_prefix(&c->m, c->a.shaders, &c->first_pass) != RS_OK)
+        return RS_ERR;
+    for (int i = 0; i < c->first_pass; i++) {
+        int pw, ph;
+        pass_size(&c->m.passes[i], c->w, c->h, c->rsm, &pw, &ph);
+        if (load_inputs(c->a.inputs_from, &c->m.passes[i], pw, ph, c->inputs[i]) != RS_OK)
+            return RS_ERR;
+        c->n_inputs_loaded++;
+    }
+    return RS_OK;
+}
+
+/* ---- act: device, frames, read-back, files ------------------------------ */
+
+static int check_driver_limits(const run_ctx *c)
+{
+    int mx = c->st.info.max_texture_size;
+    if (mx <= 0)
+        return RS_OK;
+    if (c->w > mx || c->h > mx) {
+        rs_error("%s: %s=%d: beyond the driver's limit %d", c->a.scene, c->w > mx ? "width" : "height",
+                 c->w > mx ? c->w : c->h, mx);
+        return RS_ERR;
+    }
+    if (c->rsm > mx) {
+        rs_error("%s/manifest.json: rsm.size=%d: beyond the driver's limit %d", c->a.shaders, c->rsm, mx);
+        return RS_ERR;
+    }
+    return RS_OK;
+}
+
+static int open_device(run_ctx *c)
+{
+    if (rs_stage_begin(&c->stage, c->a.out) != RS_OK)
+        return RS_ERR;
+    c->staged = 1;
+    char *pngdir = rs_path_join(c->stage.tmp_dir, "png");
     int mk = rs_mkdir_p(pngdir);
     free(pngdir);
     if (mk != RS_OK)
-        goto done;
-
+        return RS_ERR;
     rt_backend_desc desc = {
-        .manifest = &m,
-        .scene = &sc,
-        .width = w,
-        .height = h,
-        .rsm_size = rsm,
-        .validate = a.validate,
-        .origin = a.scene,
-        .glsl410 = a.glsl == 410,
+        .manifest = &c->m,
+        .scene = &c->sc,
+        .width = c->w,
+        .height = c->h,
+        .rsm_size = c->rsm,
+        .validate = c->a.validate,
+        .origin = c->a.scene,
+        .glsl410 = c->a.glsl == 410,
     };
-    if (be->create(&desc, &dev) != RS_OK)
-        goto done;
-    be->info(dev, &st.info);
-    if (st.info.max_texture_size > 0) {
-        int mx = st.info.max_texture_size;
-        if (w > mx || h > mx) {
-            rs_error("%s: %s=%d: beyond the driver's limit %d", a.scene, w > mx ? "width" : "height",
-                     w > mx ? w : h, mx);
-            goto done;
-        }
-        if (rsm > mx) {
-            rs_error("%s/manifest.json: rsm.size=%d: beyond the driver's limit %d", a.shaders, rsm, mx);
-            goto done;
-        }
-    }
-    for (int i = 0; i < n_inputs_loaded; i++)
-        for (int k = 0; k < m.passes[i].n_outputs; k++)
-            if (be->upload(dev, i, k, inputs[i][k].data) != RS_OK)
-                goto done;
+    if (c->be->create(&desc, &c->dev) != RS_OK)
+        return RS_ERR;
+    c->be->info(c->dev, &c->st.info);
+    if (check_driver_limits(c) != RS_OK)
+        return RS_ERR;
+    for (int i = 0; i < c->n_inputs_loaded; i++)
+        for (int k = 0; k < c->m.passes[i].n_outputs; k++)
+            if (c->be->upload(c->dev, i, k, c->inputs[i][k].data) != RS_OK)
+                return RS_ERR;
+    return RS_OK;
+}
 
+static int render_all(run_ctx *c)
+{
     rs_frame_ubo fu;
-    rs_frame_fill(&sc, &m.params, w, h, &fu);
-    st.frames = a.frames;
-    st.ms = rs_calloc((size_t)a.frames * (size_t)m.n_passes, sizeof(double));
+    rs_frame_fill(&c->sc, &c->m.params, c->w, c->h, &fu);
+    c->st.frames = c->a.frames;
+    c->st.ms = rs_calloc((size_t)c->a.frames * (size_t)c->m.n_passes, sizeof(double));
     /* With --frames N > 1 one uncounted warm-up frame comes first: the
      * drivers compile shader variants and fault in memory on first use. */
-    if (a.frames > 1 && be->render(dev, &fu, first_pass, st.ms) != RS_OK)
-        goto done;
-    if (render_frames(&a, be, dev, &fu, first_pass, &st, m.n_passes) != RS_OK)
-        goto done;
+    if (c->a.frames > 1 && c->be->render(c->dev, &fu, c->first_pass, c->st.ms) != RS_OK)
+        return RS_ERR;
+    return render_frames(&c->a, c->be, c->dev, &fu, c->first_pass, &c->st, c->m.n_passes);
+}
 
-    /* read back every attachment of every pass, in file order */
-    size_t max_px = (size_t)(w > rsm ? w : rsm) * (size_t)(h > rsm ? h : rsm);
-    buf = rs_malloc(max_px * 4 * sizeof(float));
-    for (int i = 0; i < m.n_passes; i++) {
-        const rt_pass_desc *p = &m.passes[i];
+/* Every attachment of every pass back into layers, in file order. */
+static int read_back(run_ctx *c)
+{
+    size_t max_px = (size_t)(c->w > c->rsm ? c->w : c->rsm) * (size_t)(c->h > c->rsm ? c->h : c->rsm);
+    float *buf = rs_malloc(max_px * 4 * sizeof(float));
+    int rc = RS_OK;
+    for (int i = 0; i < c->m.n_passes && rc == RS_OK; i++) {
+        const rt_pass_desc *p = &c->m.passes[i];
         int pw, ph;
-        pass_size(p, w, h, rsm, &pw, &ph);
-        layers[i] = rs_calloc((size_t)p->n_outputs, sizeof(rs_layer));
-        for (int k = 0; k < p->n_outputs; k++) {
+        pass_size(p, c->w, c->h, c->rsm, &pw, &ph);
+        c->layers[i] = rs_calloc((size_t)p->n_outputs, sizeof(rs_layer));
+        for (int k = 0; k < p->n_outputs && rc == RS_OK; k++) {
             int ch = rt_format_channels(p->outputs[k].format);
-            rs_layer_init(&layers[i][k], p->outputs[k].name, pw, ph, ch,
+            rs_layer_init(&c->layers[i][k], p->outputs[k].name, pw, ph, ch,
                           rt_format_is_depth(p->outputs[k].format));
-            if (be->read(dev, i, k, buf) != RS_OK)
-                goto done;
-            flip_rows(buf, layers[i][k].data, pw, ph, ch);
+            rc = c->be->read(c->dev, i, k, buf);
+            if (rc == RS_OK)
+                flip_rows(buf, c->layers[i][k].data, pw, ph, ch);
         }
     }
-    be->destroy(dev);
-    dev = NULL;
+    free(buf);
+    c->be->destroy(c->dev);
+    c->dev = NULL;
+    return rc;
+}
 
-    for (int i = 0; i < m.n_passes; i++) {
-        const rt_pass_desc *p = &m.passes[i];
+static int write_run_folder(run_ctx *c)
+{
+    const char *dir = c->stage.tmp_dir;
+    for (int i = 0; i < c->m.n_passes; i++) {
+        const rt_pass_desc *p = &c->m.passes[i];
         char *name = rs_sprintf("%s.exr", p->name);
-        char *path = rs_path_join(stage.tmp_dir, name);
-        int r = rs_exr_write(path, layers[i], p->n_outputs);
+        char *path = rs_path_join(dir, name);
+        int r = rs_exr_write(path, c->layers[i], p->n_outputs);
         free(path);
         free(name);
-        if (r != RS_OK || write_previews(stage.tmp_dir, p, layers[i]) != RS_OK)
-            goto done;
+        if (r != RS_OK || write_previews(dir, p, c->layers[i]) != RS_OK)
+            return RS_ERR;
     }
-    if (write_overview(stage.tmp_dir, &m, layers) != RS_OK)
-        goto done;
-    st.wall_ms = (rs_now() - t0) * 1000.0;
-    if (write_json(stage.tmp_dir, &a, &m, &sc, w, h, rsm, &st, first_pass) != RS_OK)
-        goto done;
-    staged = 0;
-    if (rs_stage_commit(&stage) != RS_OK)
-        goto done;
-    if (a.frames > 1)
-        print_times(&m, &st, first_pass);
-    rc = RS_OK;
+    if (write_overview(dir, &c->m, c->layers) != RS_OK)
+        return RS_ERR;
+    c->st.wall_ms = (rs_now() - c->t0) * 1000.0;
+    if (write_json(dir, &c->a, &c->m, &c->sc, c->w, c->h, c->rsm, &c->st, c->first_pass) != RS_OK)
+        return RS_ERR;
+    c->staged = 0;
+    return rs_stage_commit(&c->stage);
+}
 
-done:
-    if (dev)
-        be->destroy(dev);
-    if (staged)
-        rs_stage_abort(&stage);
-    for (int i = 0; i < RT_MAX_PASSES; i++) {
-        if (layers[i]) {
-            rs_layers_free(layers[i], m.passes[i].n_outputs);
-        }
-    }
-    for (int i = 0; i < n_inputs_loaded; i++)
-        for (int k = 0; k < m.passes[i].n_outputs; k++)
-            rs_layer_free(&inputs[i][k]);
-    free(buf);
-    free(scene_path);
-    free(st.ms);
-    if (have_sc)
-        rs_scene_free(&sc);
-    if (have_m)
-        rt_manifest_free(&m);
+int run_main(int argc, char **argv)
+{
+    run_ctx *c = rs_calloc(1, sizeof *c);
+    c->t0 = rs_now();
+    keep_freed_heap();
+    int rc = parse_args(argc, argv, &c->a);
+    if (rc == RS_OK)
+        rc = load_manifest(c);
+    if (rc == RS_OK)
+        rc = load_scene_and_sizes(c);
+    if (rc == RS_OK)
+        rc = load_inputs_from(c);
+    if (rc == RS_OK)
+        rc = open_device(c);
+    if (rc == RS_OK)
+        rc = render_all(c);
+    if (rc == RS_OK)
+        rc = read_back(c);
+    if (rc == RS_OK)
+        rc = write_run_folder(c);
+    if (rc == RS_OK && c->a.frames > 1)
+        print_times(&c->m, &c->st, c->first_pass);
+    run_ctx_free(c);
+    free(c);
     return rc == RS_OK ? 0 : RS_EXIT_BAD_INPUT;
 }
