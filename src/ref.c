@@ -361,6 +361,21 @@ static void lighting_px(const ref_ctx *c, int div, int x, int y, float *out)
     rs_ref_lighting_pixel(&c->in, &c->f, c->v, c->b, x, y, out);
 }
 
+/* lighting.indirect: E_ind where the gather ran (a = 1), 0 elsewhere, as
+ * lighting.frag writes it. */
+static void indirect_px(const ref_ctx *c, int div, int x, int y, float *out)
+{
+    const long i = (long)y * c->in.w + x;
+    out[0] = out[1] = out[2] = out[3] = 0.0f;
+    const float *lp = c->in.g_lightpos + i * 4;
+    if (c->in.g_depth[i] == 1.0f || lp[3] <= 0.5f)
+        return;
+    float n[3] = {c->in.g_normal[i * 4], c->in.g_normal[i * 4 + 1], c->in.g_normal[i * 4 + 2]};
+    normalize3(n);
+    rs_ref_indirect(&c->in, &c->f, c->v, c->b, c->in.g_position + i * 4, n, lp, out);
+    out[3] = 1.0f;
+}
+
 /* SSAO needs its baked kernel and noise: a manifest without them cannot be
  * recomputed (NULL: fine). */
 static const char *ssao_check(const rt_manifest *m)
@@ -378,7 +393,9 @@ static const char *ssao_check(const rt_manifest *m)
  *   samplers: the inputs it reads, by the sampler names of its template,
  *             found in that pass's inputs in the manifest (so the producing
  *             pass comes from the manifest, not from here)
- *   tol:      a default tolerance of PASS.ATT when has_tol (see above) */
+ *   tol:      a default tolerance of PASS.ATT when has_tol (see above)
+ *   optional: a second attachment of a pass that older manifests lack
+ *             (skipped there rather than failing the run) */
 typedef struct ref_impl {
     const char *pass, *att;
     int channels;
@@ -387,6 +404,7 @@ typedef struct ref_impl {
     const char *(*check)(const rt_manifest *m);
     int has_tol;
     rs_tol tol;
+    int optional;
 } ref_impl;
 
 static const ref_impl ref_impls[] = {
@@ -396,7 +414,12 @@ static const ref_impl ref_impls[] = {
      (const char *const[]){"g_position", "g_normal", "g_albedo", "g_lightpos", "g_emissive", "g_depth",
                            "rsm_position", "rsm_normal", "rsm_flux", "rsm_depth", "blur_ao", NULL},
      lighting_px, NULL},
+    {"lighting", "indirect", 4,
+     (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "rsm_position", "rsm_normal",
+                           "rsm_flux", NULL},
+     indirect_px, NULL, 0, {0, 0}, 1},
 };
+enum { N_IMPLS = (int)RS_COUNT(ref_impls) };
 
 /* Where each sampler a CPU pass reads lands in rs_ref_inputs, and its
  * channel count there. */
@@ -611,6 +634,7 @@ typedef struct ref_state {
     rs_scene sc;
     int have_sc;
     const ref_impl *impl[RT_MAX_PASSES];             /* per manifest pass; NULL: no CPU implementation */
+    unsigned char use[RT_MAX_PASSES][N_IMPLS];       /* which ref_impls entries run for each pass */
     unsigned need[RT_MAX_PASSES];                    /* per pass, a bit per output the CPU reference reads */
     float *layer[RT_MAX_PASSES][RT_MAX_ATTACHMENTS]; /* memory-order copies of those outputs */
     int bound[N_SAMPLERS][2];                        /* (pass, output) of each sampler, or -1 */
@@ -693,6 +717,27 @@ static int bind_sampler(ref_state *s, int p, const char *name)
     return RS_ERR;
 }
 
+/* Plans ref_impls[K] for pass P: the output it compares and the inputs it
+ * reads. */
+static int plan_impl(ref_state *s, int p, int k)
+{
+    const ref_impl *im = &ref_impls[k];
+    int a = rt_manifest_attachment(&s->m.passes[p], im->att);
+    if (a < 0 && im->optional)
+        return RS_OK;
+    if (a < 0 || rt_format_channels(s->m.passes[p].outputs[a].format) != im->channels) {
+        rs_error("%s/manifest.json: pass '%s': no %d-channel output %s to compare", s->shaders, im->pass,
+                 im->channels, im->att);
+        return RS_ERR;
+    }
+    s->need[p] |= 1u << a;
+    s->use[p][k] = 1;
+    for (const char *const *n = im->samplers; *n; n++)
+        if (bind_sampler(s, p, *n) != RS_OK)
+            return RS_ERR;
+    return RS_OK;
+}
+
 /* Which passes of the manifest have a CPU implementation, and which of the
  * run's layers those read and compare. */
 static int plan_passes(ref_state *s)
@@ -708,15 +753,8 @@ static int plan_passes(ref_state *s)
             rs_error("%s/manifest.json: %s", s->shaders, why);
             return RS_ERR;
         }
-        int a = rt_manifest_attachment(&s->m.passes[p], im->att);
-        if (a < 0 || rt_format_channels(s->m.passes[p].outputs[a].format) != im->channels) {
-            rs_error("%s/manifest.json: pass '%s': no %d-channel output %s to compare", s->shaders, im->pass,
-                     im->channels, im->att);
-            return RS_ERR;
-        }
-        s->need[p] |= 1u << a;
-        for (const char *const *n = im->samplers; *n; n++)
-            if (bind_sampler(s, p, *n) != RS_OK)
+        for (int k = 0; k < N_IMPLS; k++)
+            if (!strcmp(ref_impls[k].pass, im->pass) && plan_impl(s, p, k) != RS_OK)
                 return RS_ERR;
     }
     return RS_OK;
@@ -867,11 +905,11 @@ typedef struct ref_job {
 } ref_job;
 
 typedef struct ref_work {
-    ref_job job[RT_MAX_PASSES];
+    ref_job job[RT_MAX_PASSES * 2];
     int n_jobs;
     int full;
     long n; /* screen pixels compared */
-    rs_diff_row rows[RT_MAX_PASSES];
+    rs_diff_row rows[RT_MAX_PASSES * 2];
     rs_diff_result r;
 } ref_work;
 
@@ -897,10 +935,10 @@ static long *pick_pixels(long npix, int full, long samples, uint64_t seed, long 
     return idx;
 }
 
-static void job_init(const ref_state *s, const ref_args *a, int full, int p, ref_job *j)
+static void job_init(const ref_state *s, const ref_args *a, int full, int p, int k, ref_job *j)
 {
     const rt_pass_desc *pd = &s->m.passes[p];
-    j->impl = s->impl[p];
+    j->impl = &ref_impls[k];
     j->pass = p;
     j->nc = j->impl->channels;
     j->w = s->size_w[pd->size];
@@ -978,15 +1016,16 @@ static void work_run(const ref_state *s, const ref_args *a, const rs_tol_table *
         rs_warn("%s: gbuffer lightpos differs by %.3g from the light matrix of %s: the scene or the "
                 "scene loader changed since the run, the recomputed uniforms may not match",
                 a->run, lp_err, s->scene);
-    for (int p = 0; p < s->m.n_passes; p++) {
-        if (!s->impl[p])
-            continue;
-        ref_job *j = &w->job[w->n_jobs];
-        job_init(s, a, w->full, p, j);
-        job_compute(&c, j);
-        job_compare(j, tol, w->full, &w->rows[w->n_jobs]);
-        w->n_jobs++;
-    }
+    for (int p = 0; p < s->m.n_passes; p++)
+        for (int k = 0; k < N_IMPLS; k++) {
+            if (!s->use[p][k])
+                continue;
+            ref_job *j = &w->job[w->n_jobs];
+            job_init(s, a, w->full, p, k, j);
+            job_compute(&c, j);
+            job_compare(j, tol, w->full, &w->rows[w->n_jobs]);
+            w->n_jobs++;
+        }
     w->r = (rs_diff_result){.title = "rsmc ref",
                             .label_a = "GPU",
                             .label_b = "CPU",
@@ -1028,20 +1067,22 @@ static void job_cpu_image(const ref_job *j, int full, rs_layer *ol)
     free(mem);
 }
 
-/* img/GPU.PASS.ATT.png, img/CPU.PASS.ATT.png, heat/PASS.ATT.png (full mode)
- * and PASS.exr into DIR; the row learns the relative paths. */
-static int write_job_files(const char *dir, const ref_job *j, int full, rs_diff_row *row)
+/* img/GPU.PASS.ATT.png, img/CPU.PASS.ATT.png and heat/PASS.ATT.png (full
+ * mode) into DIR; the row learns the relative paths; OL gets the CPU layer
+ * (the caller writes it into PASS.exr and frees it). */
+static int write_job_files(const char *dir, const ref_job *j, int full, rs_diff_row *row, rs_layer *ol_out)
 {
     const char *pass = j->impl->pass, *att = j->impl->att;
-    rs_layer ol, gl_full;
-    job_cpu_image(j, full, &ol);
+    rs_layer gl_full;
+    rs_layer *ol = ol_out;
+    job_cpu_image(j, full, ol);
     snprintf(row->img_a, sizeof(row->img_a), "img/GPU.%s.%s.png", pass, att);
     snprintf(row->img_b, sizeof(row->img_b), "img/CPU.%s.%s.png", pass, att);
     saved_layer(&gl_full, att, j->gpu_mem, j->w, j->h, j->nc);
     int rc = write_png_layer(dir, row->img_a, &gl_full);
     rs_layer_free(&gl_full);
     if (rc == RS_OK)
-        rc = write_png_layer(dir, row->img_b, &ol);
+        rc = write_png_layer(dir, row->img_b, ol);
     char rel[128];
     if (rc == RS_OK && full) {
         uint8_t *px = rs_malloc((size_t)j->w * j->h * 3);
@@ -1053,14 +1094,31 @@ static int write_job_files(const char *dir, const ref_job *j, int full, rs_diff_
         free(hp);
         free(px);
     }
-    if (rc == RS_OK) {
+    return rc;
+}
+
+/* Jobs I.. of one pass (consecutive in W): their files, and their CPU
+ * layers together in PASS.exr, the run's layout. Returns the next job. */
+static int write_pass_files(const char *dir, ref_work *w, int i, int *rc)
+{
+    rs_layer ls[RT_MAX_ATTACHMENTS];
+    int n = 0;
+    const char *pass = w->job[i].impl->pass;
+    for (; i < w->n_jobs && !strcmp(w->job[i].impl->pass, pass) && n < RT_MAX_ATTACHMENTS; i++, n++)
+        if (*rc == RS_OK)
+            *rc = write_job_files(dir, &w->job[i], w->full, &w->rows[i], &ls[n]);
+        else
+            memset(&ls[n], 0, sizeof(ls[n]));
+    if (*rc == RS_OK) {
+        char rel[128];
         snprintf(rel, sizeof(rel), "%s.exr", pass);
         char *ep = rs_path_join(dir, rel);
-        rc = rs_exr_write(ep, &ol, 1);
+        *rc = rs_exr_write(ep, ls, n);
         free(ep);
     }
-    rs_layer_free(&ol);
-    return rc;
+    for (int k = 0; k < n; k++)
+        rs_layer_free(&ls[k]);
+    return i;
 }
 
 static int make_subdirs(const char *dir)
@@ -1129,8 +1187,8 @@ static int write_outputs(const ref_state *s, const ref_args *a, ref_work *w)
     if (rs_stage_begin(&stage, a->out) != RS_OK)
         return RS_ERR;
     int rc = make_subdirs(stage.tmp_dir);
-    for (int i = 0; i < w->n_jobs && rc == RS_OK; i++)
-        rc = write_job_files(stage.tmp_dir, &w->job[i], w->full, &w->rows[i]);
+    for (int i = 0; i < w->n_jobs && rc == RS_OK;)
+        i = write_pass_files(stage.tmp_dir, w, i, &rc);
     if (rc == RS_OK)
         rc = write_ref_json(stage.tmp_dir, s, a, w);
     if (rc == RS_OK) {
@@ -1157,9 +1215,12 @@ static void print_summary(const ref_state *s, const ref_work *w)
         secs += w->job[i].secs;
     printf("ref: %s (%.2fs CPU)\n", w->full ? "all pixels" : "sampled pixels", secs);
     printf("ref:");
-    for (int i = 0; i < w->n_jobs; i++)
-        printf(" %s %s (max abs %.3g)", w->rows[i].pass, w->rows[i].status == RS_ROW_WITHIN ? "PASS" : "FAIL",
-               w->rows[i].m.max_abs);
+    for (int i = 0; i < w->n_jobs; i++) {
+        /* a pass's second attachment is named PASS.ATT */
+        const int again = i > 0 && !strcmp(w->rows[i - 1].pass, w->rows[i].pass);
+        printf(" %s%s%s %s (max abs %.3g)", w->rows[i].pass, again ? "." : "", again ? w->rows[i].att : "",
+               w->rows[i].status == RS_ROW_WITHIN ? "PASS" : "FAIL", w->rows[i].m.max_abs);
+    }
     printf("\n");
 }
 

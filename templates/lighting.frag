@@ -116,6 +116,7 @@ void main()
     ivec2 px = ivec2(gl_FragCoord.xy);
     if (texelFetch(g_depth, px, 0).r == 1.0) {
         out_color = vec4(frame.background.rgb, 1.0);
+        out_indirect = vec4(0.0);
         return;
     }
     vec3 x = texelFetch(g_position, px, 0).xyz;
@@ -148,4 +149,6 @@ void main()
     vec3 indirect = RSM_INTENSITY * albedo * E_ind;
     vec3 ambient = LIGHTING_AMBIENT * frame.rsm_params.w * albedo * ao;
     out_color = vec4(ambient + direct + indirect + em.rgb, 1.0);
+    // E_ind as an attachment so that ref and truth can score the gather alone
+    out_indirect = vec4(E_ind, lp.w > 0.5 ? 1.0 : 0.0);
 }

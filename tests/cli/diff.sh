@@ -18,7 +18,7 @@ done
 
 # two runs of the same variant agree, and bit for bit (llvmpipe is deterministic)
 check_exit "diff same variant exits 0" 0 "$RSMC" diff "$T/run-a" "$T/run-a2"
-check "diff prints the summary line last" grep -qE '^diff: 13 attachments, 13 within tolerance, 0 over$' <(tail -1 "$T/out")
+check "diff prints the summary line last" grep -qE '^diff: 14 attachments, 14 within tolerance, 0 over$' <(tail -1 "$T/out")
 check_exit "diff --same on two identical runs exits 0" 0 "$RSMC" diff --same "$T/run-a" "$T/run-a2"
 
 # another variant: lighting is the first pass that differs
@@ -40,7 +40,7 @@ imgs_ok() {
         [ -f "$1/$src" ] || return 1
         n=$((n + 1))
     done
-    [ "$n" -ge 39 ] # 13 attachments x (A, B, heat)
+    [ "$n" -ge 42 ] # 14 attachments x (A, B, heat)
 }
 check "report images are relative and exist" imgs_ok "$T/d-norsm"
 check "diff.json names the first diverging pass" grep -q '"first_diverging_pass":.*"lighting"' "$T/d-norsm/diff.json"
@@ -58,7 +58,7 @@ check "missing attachment is named" grep -q 'attachment gbuffer.albedo missing i
 check "first diverging pass gbuffer" grep -q '^first diverging pass: gbuffer$' "$T/out"
 
 # tolerance files
-printf '[lighting.color]\nabs = 1000\n' >"$T/loose.ini"
+printf '[lighting.color]\nabs = 1000\n[lighting.indirect]\nabs = 1000\n' >"$T/loose.ini"
 check_exit "a loose tolerance file lets the variants pass" 0 "$RSMC" diff "$T/run-a" "$T/run-norsm" --tolerances "$T/loose.ini"
 check_exit "the example tolerance file parses" 0 "$RSMC" diff "$T/run-a" "$T/run-a2" --tolerances "$ROOT/tests/data/tolerances.ini"
 printf '[normal]\nabs = 1\n' >"$T/bad.ini"

@@ -82,7 +82,7 @@ check_exit "diff gl vs vk exits 0 (within tolerances)" 0 "$RSMC" diff "$T/run-gl
 check "diff compared tonemap.display (text, diff.json, report)" bash -c "
     grep -q 'tonemap' '$T/out' && grep -q '\"tonemap\"' '$T/diff/diff.json' &&
     grep -q 'display' '$T/diff/diff.json' && grep -q 'tonemap' '$T/diff/report.html'"
-check "diff summary counts the 14 attachments" grep -qE '^diff: 14 attachments, 14 within tolerance, 0 over$' <(tail -1 "$T/out")
+check "diff summary counts the 15 attachments" grep -qE '^diff: 15 attachments, 15 within tolerance, 0 over$' <(tail -1 "$T/out")
 check_exit "diff gl vs gl-spirv exits 0" 0 "$RSMC" diff "$T/run-gl" "$T/run-gl-spirv"
 check "overview has six panels" python3 -c "
 import struct; d=open('$T/run-gl/overview.png','rb').read(); w=struct.unpack('>I', d[16:20])[0]

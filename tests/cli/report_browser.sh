@@ -29,7 +29,7 @@ local_refs() { # every src=/href= is a relative path to an existing file
         [ -f "$1/$ref" ] || { echo "missing: $ref" >&2; return 1; }
         n=$((n + 1))
     done
-    [ "$n" -ge 39 ] # 13 attachments x (A, B, heat)
+    [ "$n" -ge 42 ] # 14 attachments x (A, B, heat)
 }
 check "report.html references only local files that exist" local_refs "$T/rep"
 
