@@ -6,7 +6,7 @@ PKGS="build-essential pkg-config clang libclang-rt-14-dev \
  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri \
  libvulkan-dev vulkan-tools mesa-vulkan-drivers vulkan-validationlayers \
  libassimp-dev libopenexr-dev libpng-dev libstb-dev libcjson-dev \
- libinih-dev libxxhash-dev libcmocka-dev libmeshoptimizer-dev \
+ libinih-dev libxxhash-dev libcmocka-dev libmeshoptimizer-dev libembree-dev \
  chromium"
 missing=""
 for p in $PKGS; do

@@ -8,5 +8,7 @@ int run_main(int argc, char **argv);   /* runtime/run.c */
 int diff_main(int argc, char **argv);  /* src/diff.c */
 int ref_main(int argc, char **argv);   /* src/ref.c */
 int bench_main(int argc, char **argv); /* src/bench.c */
+int truth_main(int argc, char **argv); /* src/truth_run.c */
+int tune_main(int argc, char **argv);  /* src/tune.c */
 
 #endif
