@@ -43,3 +43,14 @@ sed -i "s#\"scene\":[^,]*#\"scene\":\t\"$T/scene-moved/cornell.ini\"#" "$T/moved
 check_err "truth of a scene that moved" 'the scene moved since the run' "$RSMC" truth "$T/moved" -o "$T/bad"
 check_err "truth of a missing run" 'nothere: run folder not found' "$RSMC" truth "$T/nothere"
 check "no output left by failures" test ! -e "$T/bad"
+
+# tune: a 4-variant sweep at 32 x 32, one round; its best.ini generates and runs
+check_exit "tune --quick exits 0" 0 "$RSMC" tune "$SCENE" --quick --size 32 --rounds 1 --spp 16 -o "$T/tune"
+check "tune writes tune.json, tune.md, pareto.svg, best.ini" test -s "$T/tune/tune.json" -a -s "$T/tune/tune.md" -a -s "$T/tune/pareto.svg" -a -s "$T/tune/best.ini"
+check "tune.json: 4 variants, each timed and scored" python3 -c "
+import json; d=json.load(open('$T/tune/tune.json')); v=d['variants']
+assert len(v) == 4 and all(x['frame_ms'] > 0 and 0 < x['rel_l2'] < 10 for x in v) and any(x['pareto'] for x in v)"
+check "tune's best.ini generates and runs" bash -c "'$RSMC' gen '$T/tune/best.ini' -o '$T/best-sh' >/dev/null && '$RSMC' run --shaders '$T/best-sh' --backend gl '$SCENE' -W 32 -H 32 -o '$T/best-run' >/dev/null"
+check_err "tune with a budget no variant meets names the fastest" 'budget-ms 0.001: no variant meets it; the fastest, n[0-9]+-r[0-9.]+-(paper|uniform), takes' "$RSMC" tune "$SCENE" --quick --size 32 --rounds 1 --spp 4 --budget-ms 0.001 -o "$T/bad"
+check_err "tune --size 3" 'tune: --size 3: want an integer in 16\.\.4096' "$RSMC" tune "$SCENE" --size 3 -o "$T/bad"
+check "no output left by tune failures" test ! -e "$T/bad"
