@@ -80,6 +80,28 @@ static const rs_help_opt bench_opts[] = {
     {"-h, --help", "print this help", ""},
 };
 
+static const rs_help_opt truth_opts[] = {
+    {"RUN", "the run folder (its G-buffer, lighting.indirect and scene)", "required"},
+    {"-o DIR", "write truth.exr, truth.json, truth.png and error.png there", "none: summary only"},
+    {"--spp N", "cosine-weighted rays per pixel (1..1000000)", "64"},
+    {"--seed S", "seed of the per-pixel random streams (0..1000000000)", "1"},
+    {"--no-visibility", "also score SPEC's sum over every RSM texel (no visibility between x and y)", "off"},
+    {"-h, --help", "print this help", ""},
+};
+
+static const rs_help_opt tune_opts[] = {
+    {"SCENE", "a scene INI, a model or a bundled scene name", "required"},
+    {"-o DIR", "where tune.json, tune.md, pareto.svg and best.ini go", "required"},
+    {"--backend gl|vk", "the backend the variants are timed on", "gl"},
+    {"--size N", "image width and height", "256"},
+    {"--budget-ms T", "best.ini: the most accurate variant at most T ms a frame", "the seed preset's time"},
+    {"--target-db Q", "best.ini: the fastest variant at Q dB PSNR or better", "off"},
+    {"--spp N", "rays per pixel of the truth", "128"},
+    {"--rounds R", "alternating timing rounds per variant (median)", "3"},
+    {"--quick", "a 4-variant sweep (tests)", "off (24 variants)"},
+    {"-h, --help", "print this help", ""},
+};
+
 typedef struct help_cmd {
     const char *name;
     const char *synopsis; /* compact, for usage errors */
@@ -121,6 +143,18 @@ static const help_cmd cmds[] = {
      "Times the generator and every pass per backend, image size, sample and triangle count;\n"
      "writes DIR/bench.json and DIR/bench.md.",
      "time the generator and every pass", OPTS(bench_opts)},
+    {"truth", "rsmc truth RUN [-o DIR] [--spp N] [--seed S] [--no-visibility]",
+     "rsmc truth RUN [-o DIR] [--spp N] [--seed S] [--no-visibility]",
+     "Ray-traces (Embree) the exact one-bounce irradiance of RUN's scene at every lit G-buffer\n"
+     "pixel and scores the run's indirect term (lighting.indirect) against it (docs/TRUTH.md).",
+     "a ray-traced one-bounce ground truth for a run", OPTS(truth_opts)},
+    {"tune", "rsmc tune SCENE [--backend gl|vk] [--size N] [--budget-ms T | --target-db Q] [--spp N] [--rounds R] "
+             "[--quick] -o DIR",
+     "rsmc tune SCENE [--backend gl|vk] [--size N] [--budget-ms T | --target-db Q]\n"
+     "          [--spp N] [--rounds R] [--quick] -o DIR",
+     "Sweeps rsm.samples, rsm.radius and rsm.weighting, times each variant and scores it\n"
+     "against one truth of the scene; writes the Pareto front and best.ini.",
+     "the cheapest variant for a time budget or a quality target", OPTS(tune_opts)},
 };
 #undef OPTS
 

@@ -15,7 +15,8 @@ static cmd_fn find_cmd(const char *name)
     static const struct {
         const char *name;
         cmd_fn fn;
-    } cmds[] = {{"gen", gen_main}, {"run", run_main}, {"diff", diff_main}, {"ref", ref_main}, {"bench", bench_main}};
+    } cmds[] = {{"gen", gen_main}, {"run", run_main}, {"diff", diff_main}, {"ref", ref_main}, {"bench", bench_main},
+                 {"truth", truth_main}, {"tune", tune_main}};
     for (size_t i = 0; i < RS_COUNT(cmds); i++)
         if (!strcmp(cmds[i].name, name))
             return cmds[i].fn;

@@ -6,7 +6,7 @@
 # without a warning; progress only on a terminal (script(1) gives a pty).
 source "$(dirname "$0")/../lib.sh"
 cd "$ROOT"
-CMDS="gen run diff ref bench"
+CMDS="gen run diff ref bench truth tune"
 
 # ---- help pages -------------------------------------------------------------
 for c in $CMDS; do
@@ -52,7 +52,8 @@ opt_flags() {
 # sample VALUE-NAME : a value its parser takes
 sample() {
     case $1 in
-        N | S | W | H) echo 2 ;;
+        N | S | W | H | R) echo 64 ;;
+        T | Q) echo 1.5 ;;
         KEY=VALUE) echo rsm.samples=8 ;;
         KEY=V1,V2,...) echo rsm.samples=8,16 ;;
         *'|'*) echo "${1%%|*}" ;;
@@ -86,7 +87,7 @@ import re, sys
 man = open("docs/rsmc.1").read().replace("\\-", "-").replace("\\e", "\\")
 sections = dict(re.findall(r"^\.SS rsmc (\w+)\n(.*?)(?=^\.S[SH] )", man, re.M | re.S))
 bad = []
-for cmd in ["gen", "run", "diff", "ref", "bench"]:
+for cmd in ["gen", "run", "diff", "ref", "bench", "truth", "tune"]:
     text = sections.get(cmd, "")
     for f in re.findall(r"^  (-[^ ,]+)", open("%s/help-%s" % (sys.argv[1], cmd)).read(), re.M):
         if f in ("-h",):
