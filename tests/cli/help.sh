@@ -52,7 +52,8 @@ opt_flags() {
 # sample VALUE-NAME : a value its parser takes
 sample() {
     case $1 in
-        N | S | W | H | R) echo 64 ;;
+        N | S | W | H) echo 64 ;;
+        R) echo 2 ;;
         T | Q) echo 1.5 ;;
         KEY=VALUE) echo rsm.samples=8 ;;
         KEY=V1,V2,...) echo rsm.samples=8,16 ;;
