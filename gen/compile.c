@@ -188,6 +188,76 @@ done:
     return rc;
 }
 
+/* ---- shared modules (spec mode) ------------------------------------------- */
+
+typedef struct shared_module {
+    uint64_t key;
+    char *text; /* the source less its first line: compared, so a hash collision cannot mix modules */
+    uint32_t *words;
+    size_t n;
+} shared_module;
+
+static pthread_mutex_t shared_lock = PTHREAD_MUTEX_INITIALIZER;
+static shared_module *shared_mods;
+static size_t n_shared_mods;
+
+/* The source without its first line (the header comment naming the variant). */
+static const char *body_of(const char *src)
+{
+    const char *nl = strchr(src, '\n');
+    return !strncmp(src, "//", 2) && nl ? nl + 1 : src;
+}
+
+static uint64_t module_key(const gen_compile_desc *d, const char *body)
+{
+    int tag[4] = {(int)d->stage, (int)d->target, d->glsl_version, d->optimize};
+    return rs_hash64(body, strlen(body), rs_hash64(tag, sizeof tag, 0));
+}
+
+/* A copy of the module for KEY/BODY, or NULL. Caller holds the lock. */
+static uint32_t *shared_find(uint64_t key, const char *body, size_t *n)
+{
+    for (size_t i = 0; i < n_shared_mods; i++)
+        if (shared_mods[i].key == key && !strcmp(shared_mods[i].text, body)) {
+            *n = shared_mods[i].n;
+            uint32_t *w = rs_malloc(*n * sizeof *w);
+            memcpy(w, shared_mods[i].words, *n * sizeof *w);
+            return w;
+        }
+    return NULL;
+}
+
+int gen_compile_shared(const gen_compile_desc *d, uint32_t **words, size_t *n_words)
+{
+    assert(d->target != GEN_TARGET_GL_GLSL && words && n_words);
+    const char *body = body_of(d->source);
+    uint64_t key = module_key(d, body);
+    pthread_mutex_lock(&shared_lock);
+    *words = shared_find(key, body, n_words);
+    pthread_mutex_unlock(&shared_lock);
+    if (*words)
+        return RS_OK;
+    /* two threads may compile the same text at once: both get the same
+     * bytes (glslang is deterministic), the table keeps the first */
+    if (gen_compile(d, words, n_words) != RS_OK)
+        return RS_ERR;
+    pthread_mutex_lock(&shared_lock);
+    size_t dummy;
+    uint32_t *have = shared_find(key, body, &dummy);
+    if (!have) {
+        shared_mods = rs_realloc(shared_mods, (n_shared_mods + 1) * sizeof *shared_mods);
+        shared_module *e = &shared_mods[n_shared_mods++];
+        e->key = key;
+        e->text = rs_strdup(body);
+        e->n = *n_words;
+        e->words = rs_malloc(e->n * sizeof *e->words);
+        memcpy(e->words, *words, e->n * sizeof *e->words);
+    }
+    free(have);
+    pthread_mutex_unlock(&shared_lock);
+    return RS_OK;
+}
+
 /* ---- placeholder values --------------------------------------------------- */
 
 #include "frame.h"
@@ -223,7 +293,7 @@ static char *io_decl(const gen_pass_info *pi, const gen_options *o, const rs_var
 char *gen_subst_value(const char *name, const gen_pass_info *pi, gen_target target, const gen_options *o,
                       const rs_variant *v, const rs_bake *b)
 {
-    int dyn = o->dynamic;
+    gen_param_mode mode = o->spec ? GEN_PARAM_SPEC : o->dynamic ? GEN_PARAM_DYNAMIC : GEN_PARAM_BAKED;
     if (!strcmp(name, "SCENE_MATRIX"))
         return rs_strdup(pi->draw == RT_DRAW_SCENE_LIGHT ? "frame.light_view_proj" : "frame.view_proj");
     if (!strcmp(name, "VERTEX_ID"))
@@ -233,8 +303,8 @@ char *gen_subst_value(const char *name, const gen_pass_info *pi, gen_target targ
     if (!strcmp(name, "OUTPUTS"))
         return io_decl(pi, o, v, 0);
     if (!strcmp(name, "PARAMS_BLOCK"))
-        return dyn ? gen_params_glsl() : rs_strdup("// baked variant: no Params buffer");
-    char *param = gen_params_subst(name, dyn, target == GEN_TARGET_GL_GLSL, v, b);
+        return mode != GEN_PARAM_BAKED ? gen_params_glsl() : rs_strdup("// baked variant: no Params buffer");
+    char *param = gen_params_subst(name, mode, target == GEN_TARGET_GL_GLSL, v, b);
     if (param)
         return param;
     if (!strcmp(name, "SSAO_DIV")) /* structural (the pass size), a constant in both modes */
@@ -316,7 +386,7 @@ int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b,
     hash_str(h, "rsmc-gen");
     hash_str(h, RS_VERSION);
     char opts[64];
-    snprintf(opts, sizeof opts, "mode=%s glsl410=%d O=%d", o->dynamic ? "dynamic" : "baked",
+    snprintf(opts, sizeof opts, "mode=%s glsl410=%d O=%d", o->spec ? "spec" : o->dynamic ? "dynamic" : "baked",
              o->glsl410 ? 1 : 0, o->optimize ? 1 : 0);
     hash_str(h, opts);
     char *canon = rs_variant_canonical(v);
@@ -429,6 +499,8 @@ static int compile_one(const gen_spec_out *so, int stage, gen_target target, int
         .optimize = o->optimize,
         .variant_key = key,
     };
+    if (o->spec && target != GEN_TARGET_GL_GLSL)
+        return gen_compile_shared(&cd, w, n);
     return gen_compile(&cd, w, n);
 }
 
@@ -459,7 +531,8 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
         rc = specialize_stage(&c, key, stage, 410, &g410);
     sorted_words(c.asked.data, f->placeholders, sizeof f->placeholders);
     rs_buf_free(&c.asked);
-    if (rc == RS_OK)
+    /* spec mode's text has constant_id qualifiers, which only SPIR-V takes */
+    if (rc == RS_OK && !o->spec)
         rc = compile_one(&gl, stage, GEN_TARGET_GL_GLSL, 450, o, key, NULL, NULL);
     if (rc == RS_OK && o->glsl410)
         rc = compile_one(&g410, stage, GEN_TARGET_GL_GLSL, 410, o, key, NULL, NULL);
@@ -493,14 +566,15 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
 int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
                       const char *dir)
 {
-    if (o->dynamic && o->glsl410) {
-        rs_error(
-            "--glsl 410 with --mode dynamic: the Params storage buffer needs GLSL 4.30, want --mode baked");
+    if ((o->dynamic || o->spec) && o->glsl410) {
+        rs_error("--glsl 410 with --mode %s: the Params storage buffer needs GLSL 4.30, want --mode baked",
+                 o->spec ? "spec" : "dynamic");
         return RS_ERR;
     }
     gen_manifest_desc md = {
         .variant_key = key,
         .dynamic = o->dynamic,
+        .spec = o->spec,
         .glsl410 = o->glsl410,
         .optimize = o->optimize,
         .variant = v,
@@ -513,7 +587,7 @@ int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *
         for (int s = 0; s < 2; s++)
             if (write_stage(o, v, b, key, &o->passes->passes[p], s, dir, &md.stages[p][s]) != RS_OK)
                 return RS_ERR;
-    if (o->dynamic) {
+    if (o->dynamic || o->spec) {
         uint8_t *blob = gen_params_blob(v, b);
         hex_of(blob, GEN_PARAMS_SIZE, md.params_hash);
         int rc = write_rel(dir, "params.bin", blob, GEN_PARAMS_SIZE);

@@ -40,6 +40,12 @@ void gen_compile_init(void);
 /* Compiles; for SPIR-V targets *words and *n_words receive a malloc'd module
  * (NULL and 0 for GEN_TARGET_GL_GLSL). RS_OK or RS_ERR (message printed). */
 int gen_compile(const gen_compile_desc *d, uint32_t **words, size_t *n_words);
+/* gen_compile through a process-wide table of validated modules keyed by
+ * the source (less its first line, the header comment that names the
+ * variant), stage, target, version and -O: a text compiled before is not
+ * compiled again. Thread-safe. For spec mode, whose sweeps repeat the same
+ * few texts; baked sweeps would only grow the table. */
+int gen_compile_shared(const gen_compile_desc *d, uint32_t **words, size_t *n_words);
 
 #endif
 
@@ -53,6 +59,7 @@ typedef struct gen_options {
     const char *template_dir;     /* folder holding the templates */
     const char *display;      /* its name in messages ("templates") */
     int dynamic;              /* --mode dynamic */
+    int spec;                 /* --mode spec: scalars are specialization constants, sets in Params */
     int glsl410;              /* --glsl 410: also write glsl410/ */
     int optimize;             /* -O */
 } gen_options;
@@ -69,6 +76,9 @@ char *gen_subst_value(const char *name, const gen_pass_info *pi, gen_target targ
 int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b, char key[17]);
 /* Specializes, compiles and validates every pass and writes glsl/, spv/vk,
  * spv/gl, (glsl410/, params.bin) and manifest.json into DIR (which exists).
+ * Spec mode: glsl/ holds the text the SPIR-V came from (constant_id
+ * qualifiers, not a GL GLSL shader), each module is compiled once per
+ * process (gen_compile_shared) and the manifest lists the constants.
  * RS_OK or RS_ERR (one message printed). */
 int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
                       const char *dir);

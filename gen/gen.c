@@ -32,7 +32,7 @@ typedef struct gen_args {
     const char *preset;
     const char *sets[MAX_SETS];
     int n_sets;
-    int dynamic, glsl410, optimize;
+    int dynamic, spec, glsl410, optimize;
     const char *cache;
     int no_cache;
     sweep_axis sweeps[MAX_SWEEPS];
@@ -46,7 +46,7 @@ typedef struct gen_args {
 static void usage_error(const char *what, const char *value)
 {
     rs_error("gen: %s%s%s (usage: rsmc gen [VARIANT.ini] [--preset seed] [--set key=value]... "
-             "[--mode baked|dynamic] [--glsl 450|410] [-O] [--cache DIR|--no-cache] [--sweep key=v1,v2]... "
+             "[--mode baked|dynamic|spec] [--glsl 450|410] [-O] [--cache DIR|--no-cache] [--sweep key=v1,v2]... "
              "-o DIR)",
              what, value ? ": " : "", value ? value : "");
 }
@@ -118,12 +118,10 @@ static int parse_args(int argc, char **argv, gen_args *a)
             a->sets[a->n_sets++] = next;
         } else if (!strcmp(s, "--mode")) {
             NEED_VALUE();
-            if (!strcmp(next, "baked"))
-                a->dynamic = 0;
-            else if (!strcmp(next, "dynamic"))
-                a->dynamic = 1;
-            else {
-                rs_error("--mode %s: want baked or dynamic", next);
+            a->dynamic = !strcmp(next, "dynamic");
+            a->spec = !strcmp(next, "spec");
+            if (strcmp(next, "baked") && !a->dynamic && !a->spec) {
+                rs_error("--mode %s: want baked, dynamic or spec", next);
                 return RS_ERR;
             }
         } else if (!strcmp(s, "--glsl")) {
@@ -525,9 +523,9 @@ static int gen_run(const gen_args *a)
         rc = gen_pass_table_load(tdir, tdisp, table);
     for (int i = 0; rc == RS_OK && i < n_jobs; i++)
         rc = gen_pass_table_check_variant(table, &jobs[i].v);
-    if (rc == RS_OK && a->dynamic && a->glsl410) {
-        rs_error(
-            "--glsl 410 with --mode dynamic: the Params storage buffer needs GLSL 4.30, want --mode baked");
+    if (rc == RS_OK && (a->dynamic || a->spec) && a->glsl410) {
+        rs_error("--glsl 410 with --mode %s: the Params storage buffer needs GLSL 4.30, want --mode baked",
+                 a->spec ? "spec" : "dynamic");
         rc = RS_ERR;
     }
     if (rc == RS_OK && !a->no_cache)
@@ -540,6 +538,7 @@ static int gen_run(const gen_args *a)
                          .template_dir = tdir,
                          .display = tdisp,
                          .dynamic = a->dynamic,
+                         .spec = a->spec,
                          .glsl410 = a->glsl410,
                          .optimize = a->optimize};
         char bid[17];

@@ -106,7 +106,7 @@ static cJSON *pass_json(const gen_manifest_desc *d, int p)
     cJSON_AddBoolToObject(o, "uses_material", pi->draw != RT_DRAW_FULLSCREEN);
     /* the Params buffer is read by a pass whose fragment template declares it */
     const char *frag_ph = d->stages[p][1].placeholders;
-    cJSON_AddBoolToObject(o, "uses_params", d->dynamic && rs_has_word(frag_ph, "PARAMS_BLOCK"));
+    cJSON_AddBoolToObject(o, "uses_params", (d->dynamic || d->spec) && rs_has_word(frag_ph, "PARAMS_BLOCK"));
     cJSON *ph = cJSON_AddArrayToObject(o, "placeholders");
     add_words(ph, d->stages[p][0].placeholders, d->stages[p][1].placeholders);
     cJSON *outs = cJSON_AddArrayToObject(o, "outputs");
@@ -144,7 +144,7 @@ char *gen_manifest_text(const gen_manifest_desc *d)
     cJSON_AddStringToObject(root, "generator", "rsmc");
     cJSON_AddStringToObject(root, "generator_version", RS_VERSION);
     cJSON_AddStringToObject(root, "variant_key", d->variant_key);
-    cJSON_AddStringToObject(root, "mode", d->dynamic ? "dynamic" : "baked");
+    cJSON_AddStringToObject(root, "mode", d->spec ? "spec" : d->dynamic ? "dynamic" : "baked");
     cJSON *gv = cJSON_AddArrayToObject(root, "glsl_versions");
     cJSON_AddItemToArray(gv, cJSON_CreateNumber(450));
     if (d->glsl410)
@@ -152,7 +152,7 @@ char *gen_manifest_text(const gen_manifest_desc *d)
     cJSON_AddBoolToObject(root, "optimized", d->optimize != 0);
     cJSON_AddItemToObject(root, "parameters", rs_variant_to_json(d->variant));
 
-    if (d->dynamic) {
+    if (d->dynamic || d->spec) {
         cJSON *pb = cJSON_AddObjectToObject(root, "params_blob");
         cJSON_AddStringToObject(pb, "file", "params.bin");
         cJSON_AddNumberToObject(pb, "binding", RS_BINDING_PARAMS);
@@ -163,6 +163,10 @@ char *gen_manifest_text(const gen_manifest_desc *d)
     } else {
         cJSON_AddNullToObject(root, "params_blob");
     }
+
+    /* only in spec mode, so baked and dynamic manifests keep their bytes */
+    if (d->spec)
+        cJSON_AddItemToObject(root, "constants", gen_params_constants_json(d->variant, b));
 
     cJSON *un = cJSON_AddObjectToObject(root, "uniforms");
     cJSON_AddItemToObject(un, "Frame", gen_block_json(&gen_frame_block));

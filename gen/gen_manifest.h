@@ -28,6 +28,7 @@ typedef struct gen_stage_files {
 typedef struct gen_manifest_desc {
     const char *variant_key;
     int dynamic;
+    int spec; /* --mode spec: a `constants` list, and the Params buffer for the sets */
     int glsl410;
     int optimize;
     const rs_variant *variant;

@@ -4,6 +4,7 @@
 
 #include <assert.h>
 #include <pthread.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -204,15 +205,17 @@ typedef struct param_value {
 } param_value;
 
 typedef struct param_row param_row;
-/* Declares the row's placeholder NAME: a baked constant of VAL, or a
- * read of params.FIELD in dynamic mode. */
-typedef char *(*param_decl_fn)(const param_row *r, int dynamic, int const_arrays, param_value val);
+/* Declares the row's placeholder NAME: a baked constant of VAL, a read of
+ * params.FIELD (dynamic mode), or a specialization constant whose default
+ * is VAL (spec mode; its constant_id is the row's index). */
+typedef char *(*param_decl_fn)(const param_row *r, gen_param_mode mode, int const_arrays, param_value val);
 
 struct param_row {
     const gen_block_member *m;
     const char *placeholder; /* in the templates */
     param_decl_fn decl;
     param_value (*get)(const rs_variant *v, const rs_bake *b);
+    int id; /* its index: the constant_id in spec mode */
 };
 
 static void lit(rs_buf *b, float f)
@@ -252,34 +255,64 @@ static char *const_array(int is_const, const char *type, int width, const char *
     return b.data;
 }
 
-static char *decl_count(const param_row *r, int dynamic, int const_arrays, param_value val)
+/* Spec mode: the row's constant_id is its index in the table, so ids are
+ * stable as long as rows are only appended (docs/manifest.md). */
+static int row_id(const param_row *r)
 {
-    return dynamic ? rs_sprintf("#define %s (params.%s)", r->placeholder, r->m->name)
-                   : rs_sprintf("const int %s = %d;", r->placeholder, val.i);
+    return r->id;
 }
 
-static char *decl_float(const param_row *r, int dynamic, int const_arrays, param_value val)
+/* "layout(constant_id = N) " in spec mode, "" otherwise (baked: the same
+ * declaration without the qualifier). */
+static const char *spec_prefix(const param_row *r, gen_param_mode mode, char buf[40])
 {
-    char s[32];
-    return dynamic ? rs_sprintf("#define %s (params.%s)", r->placeholder, r->m->name)
-                   : rs_sprintf("const float %s = %s;", r->placeholder, rs_fmt_float(s, val.f));
+    if (mode != GEN_PARAM_SPEC)
+        return "";
+    snprintf(buf, 40, "layout(constant_id = %d) ", row_id(r));
+    return buf;
+}
+
+static char *decl_count(const param_row *r, gen_param_mode mode, int const_arrays, param_value val)
+{
+    char q[40];
+    return mode == GEN_PARAM_DYNAMIC
+               ? rs_sprintf("#define %s (params.%s)", r->placeholder, r->m->name)
+               : rs_sprintf("%sconst int %s = %d;", spec_prefix(r, mode, q), r->placeholder, val.i);
+}
+
+static char *decl_float(const param_row *r, gen_param_mode mode, int const_arrays, param_value val)
+{
+    char s[32], q[40];
+    return mode == GEN_PARAM_DYNAMIC
+               ? rs_sprintf("#define %s (params.%s)", r->placeholder, r->m->name)
+               : rs_sprintf("%sconst float %s = %s;", spec_prefix(r, mode, q), r->placeholder,
+                            rs_fmt_float(s, val.f));
 }
 
 /* @X_SWITCH@: X_ENABLED says whether the code is there at all, X_ON
- * whether it runs (dynamic mode keeps the code and reads the switch). */
-static char *decl_switch(const param_row *r, int dynamic, int const_arrays, param_value val)
+ * whether it runs (dynamic mode keeps the code and reads the switch; spec
+ * mode keeps it and X_ON is a bool constant the driver folds). */
+static char *decl_switch(const param_row *r, gen_param_mode mode, int const_arrays, param_value val)
 {
     int n = (int)(strlen(r->placeholder) - strlen("_SWITCH"));
     const char *x = r->placeholder;
-    return dynamic ? rs_sprintf("#define %.*s_ENABLED 1\n#define %.*s_ON (params.%s != 0)", n, x, n, x,
-                                r->m->name)
-                   : rs_sprintf("#define %.*s_ENABLED %d\n#define %.*s_ON true", n, x, val.i ? 1 : 0, n, x);
+    if (mode == GEN_PARAM_SPEC)
+        return rs_sprintf("#define %.*s_ENABLED 1\nlayout(constant_id = %d) const bool %.*s_ON = %s;", n, x,
+                          row_id(r), n, x, val.i ? "true" : "false");
+    return mode == GEN_PARAM_DYNAMIC
+               ? rs_sprintf("#define %.*s_ENABLED 1\n#define %.*s_ON (params.%s != 0)", n, x, n, x, r->m->name)
+               : rs_sprintf("#define %.*s_ENABLED %d\n#define %.*s_ON true", n, x, val.i ? 1 : 0, n, x);
 }
 
-/* @PCSS_SWITCH@: baked keeps only the chosen filter's code. */
-static char *decl_pcss(const param_row *r, int dynamic, int const_arrays, param_value val)
+/* @PCSS_SWITCH@: baked keeps only the chosen filter's code, the other
+ * modes keep all three and pick at run time (spec: a folded constant). */
+static char *decl_pcss(const param_row *r, gen_param_mode mode, int const_arrays, param_value val)
 {
-    if (dynamic)
+    if (mode == GEN_PARAM_SPEC)
+        return rs_sprintf("#define PCSS_USE_PCSS 1\n#define PCSS_USE_PCF 1\n#define PCSS_USE_HARD 1\n"
+                          "layout(constant_id = %d) const int PCSS_MODE = %d; // 0 pcss, 1 pcf, 2 hard, 3 off",
+                          row_id(r), val.i);
+    if (mode == GEN_PARAM_DYNAMIC)
         return rs_sprintf("#define PCSS_USE_PCSS 1\n#define PCSS_USE_PCF 1\n#define PCSS_USE_HARD 1\n"
                           "#define PCSS_MODE (params.%s)",
                           r->m->name);
@@ -289,9 +322,11 @@ static char *decl_pcss(const param_row *r, int dynamic, int const_arrays, param_
                       m == RS_PCSS_PCSS, m == RS_PCSS_PCF, m == RS_PCSS_HARD, m);
 }
 
-static char *decl_array(const param_row *r, int dynamic, int const_arrays, param_value val)
+/* Spec mode reads the point sets from the Params buffer like dynamic mode
+ * (docs/PERF.md, "Specialization constants": why not spec composites). */
+static char *decl_array(const param_row *r, gen_param_mode mode, int const_arrays, param_value val)
 {
-    if (dynamic)
+    if (mode != GEN_PARAM_BAKED)
         return rs_sprintf("#define %s params.%s", r->placeholder, r->m->name);
     return const_array(const_arrays, r->m->type, type_of(r->m->type)->comps, r->placeholder, val.a, val.n,
                        val.comps);
@@ -354,7 +389,7 @@ static const gen_block_member params_members[] = {GEN_PARAMS_ROWS(PARAM_MEMBER)}
 enum { GEN_PARAMS_ROWS(PARAM_INDEX) N_PARAMS };
 
 #define PARAM_ROW(type, field, count, note, ph, decl, value)                                                 \
-    {&params_members[P_##field], ph, decl, get_##field},
+    {&params_members[P_##field], ph, decl, get_##field, P_##field},
 static const param_row params_rows[] = {GEN_PARAMS_ROWS(PARAM_ROW)};
 
 const gen_block gen_params_block = {
@@ -429,10 +464,72 @@ uint8_t *gen_params_blob(const rs_variant *v, const rs_bake *b)
     return blob;
 }
 
-char *gen_params_subst(const char *name, int dynamic, int const_arrays, const rs_variant *v, const rs_bake *b)
+/* Spec mode: the module's defaults are those of the default variant, not
+ * of the one being generated, so every variant of one shape shares its
+ * SPIR-V bytes and only the constants differ. The counts come from the
+ * variant, as rs_bake_build makes them (generated sets of N points). */
+static param_value spec_default(const param_row *r)
 {
-    for (int i = 0; i < N_PARAMS; i++)
-        if (!strcmp(name, params_rows[i].placeholder))
-            return params_rows[i].decl(&params_rows[i], dynamic, const_arrays, params_rows[i].get(v, b));
+    rs_variant dv;
+    rs_variant_defaults(&dv);
+    rs_bake db;
+    memset(&db, 0, sizeof db);
+    db.rsm.n = dv.rsm_samples;
+    db.pcss.n = dv.pcss_samples;
+    db.blocker.n = dv.pcss_blocker_samples;
+    db.kernel_n = dv.ssao_kernel;
+    db.noise_m = dv.ssao_noise;
+    return r->get(&dv, &db);
+}
+
+char *gen_params_subst(const char *name, gen_param_mode mode, int const_arrays, const rs_variant *v,
+                       const rs_bake *b)
+{
+    for (int i = 0; i < N_PARAMS; i++) {
+        const param_row *r = &params_rows[i];
+        if (strcmp(name, r->placeholder))
+            continue;
+        int scalar = params_members[i].count == 1;
+        return r->decl(r, mode, const_arrays, mode == GEN_PARAM_SPEC && scalar ? spec_default(r) : r->get(v, b));
+    }
     return NULL;
+}
+
+/* The GLSL name a scalar row's constant gets (see the decl_* functions). */
+static void spec_name(const param_row *r, char *buf, size_t cap)
+{
+    size_t n = strlen(r->placeholder);
+    if (r->decl == decl_switch)
+        snprintf(buf, cap, "%.*s_ON", (int)(n - strlen("_SWITCH")), r->placeholder);
+    else if (r->decl == decl_pcss)
+        snprintf(buf, cap, "PCSS_MODE");
+    else
+        snprintf(buf, cap, "%s", r->placeholder);
+}
+
+cJSON *gen_params_constants_json(const rs_variant *v, const rs_bake *b)
+{
+    cJSON *arr = cJSON_CreateArray();
+    for (int i = 0; i < N_PARAMS; i++) {
+        const param_row *r = &params_rows[i];
+        if (params_members[i].count != 1)
+            continue;
+        param_value val = r->get(v, b);
+        char name[64], t[32];
+        spec_name(r, name, sizeof name);
+        cJSON *e = cJSON_CreateObject();
+        cJSON_AddNumberToObject(e, "id", i);
+        int is_float = !strcmp(params_members[i].type, "float");
+        const char *type = r->decl == decl_switch ? "bool" : is_float ? "float" : "int";
+        cJSON_AddStringToObject(e, "type", type);
+        cJSON_AddStringToObject(e, "name", name);
+        if (r->decl == decl_switch)
+            cJSON_AddBoolToObject(e, "value", val.i != 0);
+        else if (is_float)
+            cJSON_AddItemToObject(e, "value", cJSON_CreateRaw(rs_fmt_float(t, val.f)));
+        else
+            cJSON_AddNumberToObject(e, "value", val.i);
+        cJSON_AddItemToArray(arr, e);
+    }
+    return arr;
 }

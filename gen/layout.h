@@ -86,11 +86,22 @@ cJSON *gen_params_fields_json(void);
 /* The exact bytes of the Params buffer for V and B (little-endian),
  * GEN_PARAMS_SIZE bytes, malloc'd; unused array tails are zero. */
 uint8_t *gen_params_blob(const rs_variant *v, const rs_bake *b);
-/* The text of placeholder NAME if a Params row declares it (baked: a
- * constant of V / B, dynamic: `params.FIELD`), malloc'd; NULL otherwise.
- * CONST_ARRAYS: baked arrays are `const` (the GL GLSL text) or, for the
- * SPIR-V targets, globals with an initializer (see const_array). */
-char *gen_params_subst(const char *name, int dynamic, int const_arrays, const rs_variant *v,
+/* How a Params row is declared: a constant of the variant (baked), a read
+ * of `params.FIELD` (dynamic), or, for scalars, a specialization constant
+ * `layout(constant_id = ROW) const T NAME = DEFAULT;` whose default is the
+ * default variant's value and whose value the runtime supplies from the
+ * manifest's `constants` (spec; arrays are read from Params as in dynamic). */
+typedef enum gen_param_mode { GEN_PARAM_BAKED = 0, GEN_PARAM_DYNAMIC = 1, GEN_PARAM_SPEC = 2 } gen_param_mode;
+
+/* The text of placeholder NAME if a Params row declares it, by MODE,
+ * malloc'd; NULL otherwise. CONST_ARRAYS: baked arrays are `const` (the GL
+ * GLSL text) or, for the SPIR-V targets, globals with an initializer (see
+ * const_array). */
+char *gen_params_subst(const char *name, gen_param_mode mode, int const_arrays, const rs_variant *v,
                        const rs_bake *b);
+/* Spec mode's manifest `constants`: [{id, type ("int" "float" "bool"),
+ * name (the GLSL constant), value}] for every scalar row, by id; the values
+ * are V's and B's. */
+cJSON *gen_params_constants_json(const rs_variant *v, const rs_bake *b);
 
 #endif

@@ -152,7 +152,11 @@ static GLuint compile_stage(rt_device *dev, const rt_pass_desc *p, GLenum type, 
         free(msg);
         glShaderBinary(1, &sh, GL_SHADER_BINARY_FORMAT_SPIR_V_ARB, c->spv_gl,
                        (GLsizei)(c->spv_gl_words * sizeof(uint32_t)));
-        p_specialize(sh, "main", 0, NULL, NULL);
+        /* spec-mode manifests: the constants this module declares (GL
+         * fails the specialization for ids the module lacks) */
+        GLuint ids[RT_MAX_CONSTANTS], values[RT_MAX_CONSTANTS];
+        int n = rt_spec_for_module(dev->m, c->spv_gl, c->spv_gl_words, ids, values);
+        p_specialize(sh, "main", (GLuint)n, n ? ids : NULL, n ? values : NULL);
     } else {
         const char *text = dev->glsl410 ? c->glsl410 : c->glsl;
         if (!text) {
@@ -493,6 +497,12 @@ static int create_common(const rt_backend_desc *desc, rt_device **out, int spirv
     dev->width = desc->width;
     dev->height = desc->height;
     dev->rsm_size = desc->rsm_size;
+    if (!spirv && dev->m->spec) {
+        rs_error("gl: %s/manifest.json: mode=spec: specialization constants need SPIR-V, want --backend vk or "
+                 "gl-spirv",
+                 dev->m->dir);
+        goto fail;
+    }
     if (open_context(dev) != RS_OK)
         goto fail;
     GLint max_tex = 0;

@@ -301,7 +301,7 @@ static int write_json(const char *dir, const run_args *a, const rt_manifest *m, 
     cJSON_AddStringToObject(j, "driver_info", st->info.driver_info);
     cJSON_AddStringToObject(j, "variant_key", m->variant_key);
     cJSON_AddStringToObject(j, "generator_version", m->generator_version);
-    cJSON_AddStringToObject(j, "mode", m->dynamic ? "dynamic" : "baked");
+    cJSON_AddStringToObject(j, "mode", m->spec ? "spec" : m->dynamic ? "dynamic" : "baked");
     cJSON_AddStringToObject(j, "shaders", a->shaders);
     cJSON_AddStringToObject(j, "scene", a->scene);
     cJSON_AddNumberToObject(j, "width", w);

@@ -255,6 +255,27 @@ static int make_layout(rt_device *d, const char *ctx, int pi)
     return RS_OK;
 }
 
+/* A stage's specialization (spec-mode manifests): the manifest's constants
+ * that its module declares, 4 bytes each (VkBool32 for bools). Lives in
+ * the caller's frame until vkCreateGraphicsPipelines. */
+typedef struct stage_spec {
+    VkSpecializationMapEntry map[RT_MAX_CONSTANTS];
+    uint32_t ids[RT_MAX_CONSTANTS], values[RT_MAX_CONSTANTS];
+    VkSpecializationInfo info;
+} stage_spec;
+
+/* NULL when the module declares none of the constants (baked, dynamic). */
+static const VkSpecializationInfo *stage_spec_info(const rt_manifest *m, const rt_stage_code *c, stage_spec *s)
+{
+    int n = rt_spec_for_module(m, c->spv_vk, c->spv_vk_words, s->ids, s->values);
+    if (n == 0)
+        return NULL;
+    for (int i = 0; i < n; i++)
+        s->map[i] = (VkSpecializationMapEntry){s->ids[i], (uint32_t)(i * sizeof(uint32_t)), sizeof(uint32_t)};
+    s->info = (VkSpecializationInfo){(uint32_t)n, s->map, (size_t)n * sizeof(uint32_t), s->values};
+    return &s->info;
+}
+
 static int make_pipeline(rt_device *d, const char *ctx, int pi)
 {
     const rt_pass_desc *p = &d->m->passes[pi];
@@ -265,15 +286,18 @@ static int make_pipeline(rt_device *d, const char *ctx, int pi)
             d->vkDestroyShaderModule(d->dev, vs, NULL);
         return RS_ERR;
     }
+    stage_spec spec[2];
     VkPipelineShaderStageCreateInfo stages[2] = {
         {.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO,
          .stage = VK_SHADER_STAGE_VERTEX_BIT,
          .module = vs,
-         .pName = "main"},
+         .pName = "main",
+         .pSpecializationInfo = stage_spec_info(d->m, &p->vert, &spec[0])},
         {.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO,
          .stage = VK_SHADER_STAGE_FRAGMENT_BIT,
          .module = fs,
-         .pName = "main"},
+         .pName = "main",
+         .pSpecializationInfo = stage_spec_info(d->m, &p->frag, &spec[1])},
     };
     VkVertexInputBindingDescription vb = {0, sizeof(rs_vertex), VK_VERTEX_INPUT_RATE_VERTEX};
     const VkVertexInputAttributeDescription all_attrs[3] = {

@@ -406,6 +406,102 @@ static int load_panels(const loader *L, rt_manifest *m, const cJSON *root)
     return RS_OK;
 }
 
+/* ---- spec mode's constants ------------------------------------------------- */
+
+static int const_type(const char *s, rt_const_type *t)
+{
+    static const char *const names[] = {"int", "float", "bool"};
+    for (int i = 0; i < 3; i++)
+        if (s && !strcmp(s, names[i])) {
+            *t = (rt_const_type)i;
+            return RS_OK;
+        }
+    return RS_ERR;
+}
+
+/* The value of entry E as its 32-bit pattern, checked against its type. */
+static int const_bits(const loader *L, const cJSON *e, rt_spec_constant *c)
+{
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(e, "value");
+    if (c->type == RT_CONST_BOOL && cJSON_IsBool(v)) {
+        c->bits = cJSON_IsTrue(v) ? 1u : 0u;
+        return RS_OK;
+    }
+    if (c->type == RT_CONST_INT && cJSON_IsNumber(v) && v->valuedouble == (double)(int32_t)v->valuedouble) {
+        c->bits = (uint32_t)(int32_t)v->valuedouble;
+        return RS_OK;
+    }
+    if (c->type == RT_CONST_FLOAT && cJSON_IsNumber(v)) {
+        float f = rs_float_from_text_double(v->valuedouble);
+        memcpy(&c->bits, &f, sizeof f);
+        return RS_OK;
+    }
+    rs_error("%s: constants: %s: value is not a%s %s", L->mpath, c->name, c->type == RT_CONST_INT ? "n" : "",
+             c->type == RT_CONST_INT ? "int" : c->type == RT_CONST_FLOAT ? "float" : "bool");
+    return RS_ERR;
+}
+
+static int load_constant(const loader *L, rt_manifest *m, const cJSON *e)
+{
+    rt_spec_constant *c = &m->constants[m->n_constants];
+    const char *name = get_str(e, "name");
+    int id = -1;
+    if (!name || strlen(name) >= sizeof c->name || get_int(e, "id", &id) != RS_OK || id < 0 ||
+        const_type(get_str(e, "type"), &c->type) != RS_OK) {
+        rs_error("%s: constants[%d]: want {id >= 0, type int|float|bool, name, value}", L->mpath,
+                 m->n_constants);
+        return RS_ERR;
+    }
+    snprintf(c->name, sizeof c->name, "%s", name);
+    c->id = (uint32_t)id;
+    for (int i = 0; i < m->n_constants; i++)
+        if (m->constants[i].id == c->id) {
+            rs_error("%s: constants: %s: id=%d, already the id of %s", L->mpath, name, id, m->constants[i].name);
+            return RS_ERR;
+        }
+    if (const_bits(L, e, c) != RS_OK)
+        return RS_ERR;
+    m->n_constants++;
+    return RS_OK;
+}
+
+static int load_constants(const loader *L, rt_manifest *m, const cJSON *root)
+{
+    const cJSON *arr = cJSON_GetObjectItemCaseSensitive(root, "constants"), *e;
+    if (!cJSON_IsArray(arr) || cJSON_GetArraySize(arr) > RT_MAX_CONSTANTS) {
+        rs_error("%s: constants: spec mode wants an array of at most %d", L->mpath, RT_MAX_CONSTANTS);
+        return RS_ERR;
+    }
+    cJSON_ArrayForEach(e, arr)
+    {
+        if (load_constant(L, m, e) != RS_OK)
+            return RS_ERR;
+    }
+    return RS_OK;
+}
+
+int rt_spec_for_module(const rt_manifest *m, const uint32_t *w, size_t n, uint32_t *ids, uint32_t *values)
+{
+    enum { OP_DECORATE = 71, DECORATION_SPEC_ID = 1 };
+    int k = 0;
+    for (int c = 0; c < m->n_constants; c++) {
+        int found = 0;
+        for (size_t i = 5; i < n && !found;) {
+            uint32_t wc = w[i] >> 16;
+            if (wc == 0 || i + wc > n)
+                break;
+            found = (w[i] & 0xffffu) == OP_DECORATE && wc >= 4 && w[i + 2] == DECORATION_SPEC_ID &&
+                    w[i + 3] == m->constants[c].id;
+            i += wc;
+        }
+        if (found) {
+            ids[k] = m->constants[c].id;
+            values[k++] = m->constants[c].bits;
+        }
+    }
+    return k;
+}
+
 static int load_root(const loader *L, rt_manifest *m, const cJSON *root)
 {
     if (!cJSON_IsObject(root))
@@ -425,10 +521,14 @@ static int load_root(const loader *L, rt_manifest *m, const cJSON *root)
         m->dynamic = 0;
     else if (mode && !strcmp(mode, "dynamic"))
         m->dynamic = 1;
+    else if (mode && !strcmp(mode, "spec"))
+        m->spec = 1;
     else {
-        rs_error("%s: mode=%s, want baked or dynamic", L->mpath, mode ? mode : "(missing)");
+        rs_error("%s: mode=%s, want baked, dynamic or spec", L->mpath, mode ? mode : "(missing)");
         return RS_ERR;
     }
+    if (m->spec && load_constants(L, m, root) != RS_OK)
+        return RS_ERR;
     rs_variant_defaults(&m->params);
     const cJSON *params = cJSON_GetObjectItemCaseSensitive(root, "parameters");
     if (rs_variant_from_json(&m->params, params, L->mpath) != RS_OK)
@@ -451,11 +551,11 @@ static int load_root(const loader *L, rt_manifest *m, const cJSON *root)
     if (load_panels(L, m, root) != RS_OK)
         return RS_ERR;
     const cJSON *pb = cJSON_GetObjectItemCaseSensitive(root, "params_blob");
-    if (m->dynamic) {
+    if (m->dynamic || m->spec) {
         const char *file = get_str(pb, "file");
         int size = 0;
         if (!cJSON_IsObject(pb) || !file || get_int(pb, "size", &size) != RS_OK)
-            return bad(L, "params_blob: dynamic mode wants {file, size, hash}");
+            return bad(L, "params_blob: dynamic and spec mode want {file, size, hash}");
         size_t len = 0;
         m->params_blob = load_checked(L, file, get_str(pb, "hash"), &len);
         if (!m->params_blob)

@@ -87,6 +87,16 @@ typedef struct rt_pass_desc {
     rt_stage_code vert, frag;
 } rt_pass_desc;
 
+/* A specialization constant of a spec-mode manifest (`constants`). */
+#define RT_MAX_CONSTANTS 64
+typedef enum { RT_CONST_INT = 0, RT_CONST_FLOAT, RT_CONST_BOOL } rt_const_type;
+typedef struct rt_spec_constant {
+    uint32_t id; /* the constant_id of the SPIR-V (OpDecorate SpecId) */
+    rt_const_type type;
+    char name[32]; /* its GLSL name, for messages */
+    uint32_t bits; /* the 32-bit value as the SPIR-V constant holds it (bool: 0 or 1) */
+} rt_spec_constant;
+
 /* One panel of overview.png (manifest "overview"), in sheet order. */
 typedef struct rt_panel_desc {
     int pass, attachment; /* indices */
@@ -98,13 +108,16 @@ typedef struct rt_manifest {
     char generator_version[32];
     char variant_key[32]; /* 16 hex digits */
     int dynamic;          /* --mode dynamic */
+    int spec;             /* --mode spec: SPIR-V only, with the constants below */
+    int n_constants;
+    rt_spec_constant constants[RT_MAX_CONSTANTS]; /* ids unique */
     rs_variant params;    /* every resolved parameter */
     rs_bake sets;         /* the baked constants (for the CPU reference) */
     int n_passes;
     rt_pass_desc passes[RT_MAX_PASSES];
     int n_panels;
     rt_panel_desc panels[RT_MAX_PANELS];
-    void *params_blob; /* dynamic mode: bytes of the Params buffer (binding 3); else NULL */
+    void *params_blob; /* dynamic and spec mode: bytes of the Params buffer (binding 3); else NULL */
     size_t params_blob_size;
 } rt_manifest;
 
@@ -112,6 +125,12 @@ typedef struct rt_manifest {
  * generator version, shader file missing or its hash differs ("tampered"). */
 int rt_manifest_load(const char *dir, rt_manifest *m);
 void rt_manifest_free(rt_manifest *m);
+/* The constants of M that the SPIR-V module WORDS declares (its SpecId
+ * decorations), in the manifest's order, into IDS and VALUES (room for
+ * RT_MAX_CONSTANTS): what VkSpecializationInfo and glSpecializeShader take
+ * for that module (GL refuses ids a module lacks). Returns their number. */
+int rt_spec_for_module(const rt_manifest *m, const uint32_t *words, size_t n_words, uint32_t *ids,
+                       uint32_t *values);
 /* Whether pass P's templates use the placeholder NAME (e.g. "RSM_SAMPLES"). */
 int rt_pass_uses(const rt_pass_desc *p, const char *name);
 /* Index of the pass named NAME, or -1; index of its attachment, or -1. */
