@@ -193,11 +193,13 @@ done:
 typedef struct shared_module {
     uint64_t key;
     char *text; /* the source less its first line: compared, so a hash collision cannot mix modules */
-    uint32_t *words;
+    uint32_t *words; /* NULL while one thread compiles it */
     size_t n;
+    int failed; /* that compile failed: the next caller compiles (and reports) itself */
 } shared_module;
 
 static pthread_mutex_t shared_lock = PTHREAD_MUTEX_INITIALIZER;
+static pthread_cond_t shared_done = PTHREAD_COND_INITIALIZER;
 static shared_module *shared_mods;
 static size_t n_shared_mods;
 
@@ -214,17 +216,30 @@ static uint64_t module_key(const gen_compile_desc *d, const char *body)
     return rs_hash64(body, strlen(body), rs_hash64(tag, sizeof tag, 0));
 }
 
-/* A copy of the module for KEY/BODY, or NULL. Caller holds the lock. */
-static uint32_t *shared_find(uint64_t key, const char *body, size_t *n)
+/* The entry for KEY/BODY, or -1. Caller holds the lock. */
+static long shared_find(uint64_t key, const char *body)
 {
     for (size_t i = 0; i < n_shared_mods; i++)
-        if (shared_mods[i].key == key && !strcmp(shared_mods[i].text, body)) {
-            *n = shared_mods[i].n;
-            uint32_t *w = rs_malloc(*n * sizeof *w);
-            memcpy(w, shared_mods[i].words, *n * sizeof *w);
-            return w;
-        }
-    return NULL;
+        if (shared_mods[i].key == key && !strcmp(shared_mods[i].text, body))
+            return (long)i;
+    return -1;
+}
+
+/* Waits while another thread compiles entry I; the lock is held. Returns
+ * a copy of its module, or NULL when that compile failed (entry reset so
+ * this caller compiles it). */
+static uint32_t *shared_wait(long i, size_t *n)
+{
+    while (!shared_mods[i].words && !shared_mods[i].failed)
+        pthread_cond_wait(&shared_done, &shared_lock);
+    if (shared_mods[i].failed) {
+        shared_mods[i].failed = 0;
+        return NULL;
+    }
+    *n = shared_mods[i].n;
+    uint32_t *w = rs_malloc(*n * sizeof *w);
+    memcpy(w, shared_mods[i].words, *n * sizeof *w);
+    return w;
 }
 
 int gen_compile_shared(const gen_compile_desc *d, uint32_t **words, size_t *n_words)
@@ -233,29 +248,33 @@ int gen_compile_shared(const gen_compile_desc *d, uint32_t **words, size_t *n_wo
     const char *body = body_of(d->source);
     uint64_t key = module_key(d, body);
     pthread_mutex_lock(&shared_lock);
-    *words = shared_find(key, body, n_words);
-    pthread_mutex_unlock(&shared_lock);
-    if (*words)
+    long i = shared_find(key, body);
+    *words = i >= 0 ? shared_wait(i, n_words) : NULL;
+    if (*words) {
+        pthread_mutex_unlock(&shared_lock);
         return RS_OK;
-    /* two threads may compile the same text at once: both get the same
-     * bytes (glslang is deterministic), the table keeps the first */
-    if (gen_compile(d, words, n_words) != RS_OK)
-        return RS_ERR;
-    pthread_mutex_lock(&shared_lock);
-    size_t dummy;
-    uint32_t *have = shared_find(key, body, &dummy);
-    if (!have) {
+    }
+    /* claim the entry, so the other workers wait for this compile instead
+     * of repeating it (a sweep's threads all start on the same passes) */
+    if (i < 0) {
         shared_mods = rs_realloc(shared_mods, (n_shared_mods + 1) * sizeof *shared_mods);
-        shared_module *e = &shared_mods[n_shared_mods++];
-        e->key = key;
-        e->text = rs_strdup(body);
+        i = (long)n_shared_mods++;
+        shared_mods[i] = (shared_module){.key = key, .text = rs_strdup(body)};
+    }
+    pthread_mutex_unlock(&shared_lock);
+    int rc = gen_compile(d, words, n_words);
+    pthread_mutex_lock(&shared_lock);
+    shared_module *e = &shared_mods[i];
+    if (rc == RS_OK) {
         e->n = *n_words;
         e->words = rs_malloc(e->n * sizeof *e->words);
         memcpy(e->words, *words, e->n * sizeof *e->words);
+    } else {
+        e->failed = 1;
     }
-    free(have);
+    pthread_cond_broadcast(&shared_done);
     pthread_mutex_unlock(&shared_lock);
-    return RS_OK;
+    return rc;
 }
 
 /* ---- placeholder values --------------------------------------------------- */
