@@ -498,6 +498,68 @@ static void test_block_offsets_glslang(void **state)
     free(params);
 }
 
+/* Spec mode: the text keeps the default variant's values (one module for
+ * every variant), the manifest's constants carry the variant's, and the
+ * runtime passes a module only the ids it declares. */
+static void test_spec_rows(void **state)
+{
+    (void)state;
+    rs_variant v;
+    rs_variant_defaults(&v);
+    v.rsm_radius = 0.125f;
+    v.rsm_enabled = 0;
+    v.rsm_samples = 64;
+    rs_bake b;
+    memset(&b, 0, sizeof b);
+    assert_int_equal(rs_bake_build(&v, &b), RS_OK);
+    char *t = gen_params_subst("RSM_RADIUS", GEN_PARAM_SPEC, 0, &v, &b);
+    assert_string_equal(t, "layout(constant_id = 9) const float RSM_RADIUS = 0.09;");
+    free(t);
+    t = gen_params_subst("RSM_SAMPLES", GEN_PARAM_SPEC, 0, &v, &b);
+    assert_string_equal(t, "layout(constant_id = 1) const int RSM_SAMPLES = 151;");
+    free(t);
+    t = gen_params_subst("RSM_SWITCH", GEN_PARAM_SPEC, 0, &v, &b);
+    assert_string_equal(t, "#define RSM_ENABLED 1\nlayout(constant_id = 0) const bool RSM_ON = true;");
+    free(t);
+    t = gen_params_subst("RSM_POINTS", GEN_PARAM_SPEC, 0, &v, &b);
+    assert_string_equal(t, "#define RSM_POINTS params.rsm_points");
+    free(t);
+
+    cJSON *c = gen_params_constants_json(&v, &b);
+    char *txt = cJSON_PrintUnformatted(c);
+    assert_non_null(strstr(txt, "{\"id\":0,\"type\":\"bool\",\"name\":\"RSM_ON\",\"value\":false}"));
+    assert_non_null(strstr(txt, "{\"id\":1,\"type\":\"int\",\"name\":\"RSM_SAMPLES\",\"value\":64}"));
+    assert_non_null(strstr(txt, "{\"id\":9,\"type\":\"float\",\"name\":\"RSM_RADIUS\",\"value\":0.125}"));
+    assert_null(strstr(txt, "RSM_POINTS")); /* arrays stay in the Params buffer */
+    free(txt);
+    cJSON_Delete(c);
+    rs_bake_free(&b);
+
+    /* a module declaring ids 1 and 9 gets exactly those two, with their bits */
+    const char *src = "#version 450 core\nlayout(constant_id = 1) const int N = 3;\n"
+                      "layout(constant_id = 9) const float R = 0.5;\nlayout(location = 0) out vec4 o;\n"
+                      "void main() { float s = 0.0; for (int i = 0; i < N; ++i) s += R; o = vec4(s); }\n";
+    gen_compile_desc cd = {.source = src, .stage = GEN_STAGE_FRAG, .target = GEN_TARGET_VK_SPV};
+    uint32_t *w = NULL;
+    size_t n = 0;
+    assert_int_equal(gen_compile(&cd, &w, &n), RS_OK);
+    rt_manifest *m = calloc(1, sizeof *m);
+    float r = 0.125f;
+    m->n_constants = 3;
+    m->constants[0] = (rt_spec_constant){.id = 0, .type = RT_CONST_BOOL, .bits = 1};
+    m->constants[1] = (rt_spec_constant){.id = 1, .type = RT_CONST_INT, .bits = 64};
+    m->constants[2] = (rt_spec_constant){.id = 9, .type = RT_CONST_FLOAT};
+    memcpy(&m->constants[2].bits, &r, 4);
+    uint32_t ids[RT_MAX_CONSTANTS], vals[RT_MAX_CONSTANTS];
+    assert_int_equal(rt_spec_for_module(m, w, n, ids, vals), 2);
+    assert_int_equal(ids[0], 1);
+    assert_int_equal(vals[0], 64);
+    assert_int_equal(ids[1], 9);
+    assert_memory_equal(&vals[1], &r, 4);
+    free(m);
+    free(w);
+}
+
 /* One row gives the baked constant, the dynamic read and the bytes. */
 static void test_params_rows(void **state)
 {
@@ -572,6 +634,7 @@ int main(void)
         cmocka_unit_test(test_layout_rules),
         cmocka_unit_test(test_block_offsets_glslang),
         cmocka_unit_test(test_params_rows),
+        cmocka_unit_test(test_spec_rows),
         cmocka_unit_test(test_formats),
         cmocka_unit_test(test_keys_and_determinism),
         cmocka_unit_test(test_tamper_and_version),
