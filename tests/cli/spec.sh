@@ -74,6 +74,23 @@ c = {e["name"]: e for e in json.load(open(sys.argv[1]))["constants"]}
 e = c["RSM_SAMPLES"]
 sys.exit(0 if (e["id"], e["type"], e["value"]) == (1, "int", 64) else 1)' "$T/a.spec/manifest.json"
 
+# a spec sweep: one module for every variant, each manifest with its own values
+if "$RSMC" gen --preset seed --mode spec --no-cache --sweep rsm.samples=8,9 --sweep ssao.kernel=4,5 \
+    -o "$T/sweep" >"$T/sweep.out" 2>&1; then
+    same=1
+    for v in v001 v002 v003; do
+        cmp -s "$T/sweep/v000/spv/vk/lighting.frag.spv" "$T/sweep/$v/spv/vk/lighting.frag.spv" || same=0
+        cmp -s "$T/sweep/v000/spv/gl/ssao.frag.spv" "$T/sweep/$v/spv/gl/ssao.frag.spv" || same=0
+    done
+    check "spec sweep: one module for the 4 variants" test "$same" = 1
+    check "spec sweep: v003 has rsm.samples 9, ssao.kernel 5" python3 -c '
+import json, sys
+c = {e["name"]: e["value"] for e in json.load(open(sys.argv[1]))["constants"]}
+sys.exit(0 if (c["RSM_SAMPLES"], c["SSAO_KERNEL_SIZE"]) == (9, 5) else 1)' "$T/sweep/v003/manifest.json"
+else
+    notok "spec sweep: $(head -c 300 "$T/sweep.out")"
+fi
+
 # tamper NAME FIELD DELTA : a copy of a.spec with constant NAME's FIELD moved by DELTA
 tamper() {
     local out="$T/a.spec.$1.$2"
