@@ -192,7 +192,7 @@ done:
 
 typedef struct shared_module {
     uint64_t key;
-    char *text; /* the source less its first line: compared, so a hash collision cannot mix modules */
+    char *text;      /* the source less its first line: compared, so a hash collision cannot mix modules */
     uint32_t *words; /* NULL while one thread compiles it */
     size_t n;
     int failed; /* that compile failed: the next caller compiles (and reports) itself */
@@ -405,7 +405,10 @@ int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b,
     hash_str(h, "rsmc-gen");
     hash_str(h, RS_VERSION);
     char opts[64];
-    snprintf(opts, sizeof opts, "mode=%s glsl410=%d O=%d", o->spec ? "spec" : o->dynamic ? "dynamic" : "baked",
+    snprintf(opts, sizeof opts, "mode=%s glsl410=%d O=%d",
+             o->spec      ? "spec"
+             : o->dynamic ? "dynamic"
+                          : "baked",
              o->glsl410 ? 1 : 0, o->optimize ? 1 : 0);
     hash_str(h, opts);
     char *canon = rs_variant_canonical(v);

@@ -59,7 +59,7 @@ typedef struct gen_options {
     const char *template_dir;     /* folder holding the templates */
     const char *display;      /* its name in messages ("templates") */
     int dynamic;              /* --mode dynamic */
-    int spec;                 /* --mode spec: scalars are specialization constants, sets in Params */
+    int spec;                 /* --mode spec */
     int glsl410;              /* --glsl 410: also write glsl410/ */
     int optimize;             /* -O */
 } gen_options;

@@ -45,10 +45,11 @@ typedef struct gen_args {
 
 static void usage_error(const char *what, const char *value)
 {
-    rs_error("gen: %s%s%s (usage: rsmc gen [VARIANT.ini] [--preset seed] [--set key=value]... "
-             "[--mode baked|dynamic|spec] [--glsl 450|410] [-O] [--cache DIR|--no-cache] [--sweep key=v1,v2]... "
-             "-o DIR)",
-             what, value ? ": " : "", value ? value : "");
+    rs_error(
+        "gen: %s%s%s (usage: rsmc gen [VARIANT.ini] [--preset seed] [--set key=value]... "
+        "[--mode baked|dynamic|spec] [--glsl 450|410] [-O] [--cache DIR|--no-cache] [--sweep key=v1,v2]... "
+        "-o DIR)",
+        what, value ? ": " : "", value ? value : "");
 }
 
 static void free_args(gen_args *a)

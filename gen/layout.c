@@ -283,10 +283,9 @@ static char *decl_count(const param_row *r, gen_param_mode mode, int const_array
 static char *decl_float(const param_row *r, gen_param_mode mode, int const_arrays, param_value val)
 {
     char s[32], q[40];
-    return mode == GEN_PARAM_DYNAMIC
-               ? rs_sprintf("#define %s (params.%s)", r->placeholder, r->m->name)
-               : rs_sprintf("%sconst float %s = %s;", spec_prefix(r, mode, q), r->placeholder,
-                            rs_fmt_float(s, val.f));
+    return mode == GEN_PARAM_DYNAMIC ? rs_sprintf("#define %s (params.%s)", r->placeholder, r->m->name)
+                                     : rs_sprintf("%sconst float %s = %s;", spec_prefix(r, mode, q),
+                                                  r->placeholder, rs_fmt_float(s, val.f));
 }
 
 /* @X_SWITCH@: X_ENABLED says whether the code is there at all, X_ON
@@ -300,7 +299,8 @@ static char *decl_switch(const param_row *r, gen_param_mode mode, int const_arra
         return rs_sprintf("#define %.*s_ENABLED 1\nlayout(constant_id = %d) const bool %.*s_ON = %s;", n, x,
                           row_id(r), n, x, val.i ? "true" : "false");
     return mode == GEN_PARAM_DYNAMIC
-               ? rs_sprintf("#define %.*s_ENABLED 1\n#define %.*s_ON (params.%s != 0)", n, x, n, x, r->m->name)
+               ? rs_sprintf("#define %.*s_ENABLED 1\n#define %.*s_ON (params.%s != 0)", n, x, n, x,
+                            r->m->name)
                : rs_sprintf("#define %.*s_ENABLED %d\n#define %.*s_ON true", n, x, val.i ? 1 : 0, n, x);
 }
 
@@ -309,9 +309,10 @@ static char *decl_switch(const param_row *r, gen_param_mode mode, int const_arra
 static char *decl_pcss(const param_row *r, gen_param_mode mode, int const_arrays, param_value val)
 {
     if (mode == GEN_PARAM_SPEC)
-        return rs_sprintf("#define PCSS_USE_PCSS 1\n#define PCSS_USE_PCF 1\n#define PCSS_USE_HARD 1\n"
-                          "layout(constant_id = %d) const int PCSS_MODE = %d; // 0 pcss, 1 pcf, 2 hard, 3 off",
-                          row_id(r), val.i);
+        return rs_sprintf(
+            "#define PCSS_USE_PCSS 1\n#define PCSS_USE_PCF 1\n#define PCSS_USE_HARD 1\n"
+            "layout(constant_id = %d) const int PCSS_MODE = %d; // 0 pcss, 1 pcf, 2 hard, 3 off",
+            row_id(r), val.i);
     if (mode == GEN_PARAM_DYNAMIC)
         return rs_sprintf("#define PCSS_USE_PCSS 1\n#define PCSS_USE_PCF 1\n#define PCSS_USE_HARD 1\n"
                           "#define PCSS_MODE (params.%s)",
@@ -490,7 +491,8 @@ char *gen_params_subst(const char *name, gen_param_mode mode, int const_arrays, 
         if (strcmp(name, r->placeholder))
             continue;
         int scalar = params_members[i].count == 1;
-        return r->decl(r, mode, const_arrays, mode == GEN_PARAM_SPEC && scalar ? spec_default(r) : r->get(v, b));
+        return r->decl(r, mode, const_arrays,
+                       mode == GEN_PARAM_SPEC && scalar ? spec_default(r) : r->get(v, b));
     }
     return NULL;
 }

@@ -498,9 +498,10 @@ static int create_common(const rt_backend_desc *desc, rt_device **out, int spirv
     dev->height = desc->height;
     dev->rsm_size = desc->rsm_size;
     if (!spirv && dev->m->spec) {
-        rs_error("gl: %s/manifest.json: mode=spec: specialization constants need SPIR-V, want --backend vk or "
-                 "gl-spirv",
-                 dev->m->dir);
+        rs_error(
+            "gl: %s/manifest.json: mode=spec: specialization constants need SPIR-V, want --backend vk or "
+            "gl-spirv",
+            dev->m->dir);
         goto fail;
     }
     if (open_context(dev) != RS_OK)

@@ -265,7 +265,8 @@ typedef struct stage_spec {
 } stage_spec;
 
 /* NULL when the module declares none of the constants (baked, dynamic). */
-static const VkSpecializationInfo *stage_spec_info(const rt_manifest *m, const rt_stage_code *c, stage_spec *s)
+static const VkSpecializationInfo *stage_spec_info(const rt_manifest *m, const rt_stage_code *c,
+                                                   stage_spec *s)
 {
     int n = rt_spec_for_module(m, c->spv_vk, c->spv_vk_words, s->ids, s->values);
     if (n == 0)

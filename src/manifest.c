@@ -436,8 +436,8 @@ static int const_bits(const loader *L, const cJSON *e, rt_spec_constant *c)
         memcpy(&c->bits, &f, sizeof f);
         return RS_OK;
     }
-    rs_error("%s: constants: %s: value is not a%s %s", L->mpath, c->name, c->type == RT_CONST_INT ? "n" : "",
-             c->type == RT_CONST_INT ? "int" : c->type == RT_CONST_FLOAT ? "float" : "bool");
+    static const char *const want[] = {"an int", "a float", "a bool"};
+    rs_error("%s: constants: %s: value is not %s", L->mpath, c->name, want[c->type]);
     return RS_ERR;
 }
 
@@ -456,7 +456,7 @@ static int load_constant(const loader *L, rt_manifest *m, const cJSON *e)
     c->id = (uint32_t)id;
     for (int i = 0; i < m->n_constants; i++)
         if (m->constants[i].id == c->id) {
-            rs_error("%s: constants: %s: id=%d, already the id of %s", L->mpath, name, id, m->constants[i].name);
+            rs_error("%s: constants: %s: id=%d, as for %s", L->mpath, name, id, m->constants[i].name);
             return RS_ERR;
         }
     if (const_bits(L, e, c) != RS_OK)

@@ -109,8 +109,6 @@ typedef struct rt_manifest {
     char variant_key[32]; /* 16 hex digits */
     int dynamic;          /* --mode dynamic */
     int spec;             /* --mode spec: SPIR-V only, with the constants below */
-    int n_constants;
-    rt_spec_constant constants[RT_MAX_CONSTANTS]; /* ids unique */
     rs_variant params;    /* every resolved parameter */
     rs_bake sets;         /* the baked constants (for the CPU reference) */
     int n_passes;
@@ -119,6 +117,9 @@ typedef struct rt_manifest {
     rt_panel_desc panels[RT_MAX_PANELS];
     void *params_blob; /* dynamic and spec mode: bytes of the Params buffer (binding 3); else NULL */
     size_t params_blob_size;
+    /* spec mode: the constants, ids unique */
+    int n_constants;
+    rt_spec_constant constants[RT_MAX_CONSTANTS];
 } rt_manifest;
 
 /* Loads DIR/manifest.json. Errors: missing/unparsable manifest, other
