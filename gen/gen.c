@@ -35,7 +35,7 @@ typedef struct gen_args {
     const char *preset;
     const char *sets[MAX_SETS];
     int n_sets;
-    int dynamic, glsl410, optimize;
+    int dynamic, spec, glsl410, optimize;
     const char *cache;
     int no_cache;
     sweep_axis sweeps[MAX_SWEEPS];
@@ -119,12 +119,10 @@ static int parse_args(int argc, char **argv, gen_args *a)
             a->sets[a->n_sets++] = next;
         } else if (!strcmp(s, "--mode")) {
             NEED_VALUE();
-            if (!strcmp(next, "baked"))
-                a->dynamic = 0;
-            else if (!strcmp(next, "dynamic"))
-                a->dynamic = 1;
-            else {
-                rs_error("--mode %s: want baked or dynamic", next);
+            a->dynamic = !strcmp(next, "dynamic");
+            a->spec = !strcmp(next, "spec");
+            if (strcmp(next, "baked") && !a->dynamic && !a->spec) {
+                rs_error("--mode %s: want baked, dynamic or spec", next);
                 return RS_ERR;
             }
         } else if (!strcmp(s, "--glsl")) {
@@ -517,9 +515,9 @@ static int gen_run(const gen_args *a)
         rc = gen_pass_table_load(tdir, tdisp, table);
     for (int i = 0; rc == RS_OK && i < n_jobs; i++)
         rc = gen_pass_table_check_variant(table, &jobs[i].v);
-    if (rc == RS_OK && a->dynamic && a->glsl410) {
-        rs_error(
-            "--glsl 410 with --mode dynamic: the Params storage buffer needs GLSL 4.30, want --mode baked");
+    if (rc == RS_OK && (a->dynamic || a->spec) && a->glsl410) {
+        rs_error("--glsl 410 with --mode %s: the Params storage buffer needs GLSL 4.30, want --mode baked",
+                 a->spec ? "spec" : "dynamic");
         rc = RS_ERR;
     }
     if (rc == RS_OK && !a->no_cache)
@@ -532,6 +530,7 @@ static int gen_run(const gen_args *a)
                          .template_dir = tdir,
                          .display = tdisp,
                          .dynamic = a->dynamic,
+                         .spec = a->spec,
                          .glsl410 = a->glsl410,
                          .optimize = a->optimize};
         char bid[17];
