@@ -2,14 +2,16 @@
  *
  *   rsmc truth RUN [-o DIR] [--spp N] [--seed S] [--no-visibility]
  *
- * Reads RUN/run.json (scene, shaders), RUN/gbuffer.exr (position, normal,
- * depth, lightpos) and the scene it names; checks that the scene still is
- * where the run drew it; ray-traces E_true at every lit G-buffer pixel
- * (depth < 1, lightpos.w > 0.5: where the gather runs) and scores the run's
- * own E_ind (RUN/lighting.exr, attachment indirect) against it over those
- * pixels. --no-visibility drops the visibility between x and y (what the
+ * Reads RUN/run.json (scene, passes), the G-buffer (the EXR of the pass
+ * that writes lightpos: position, normal, depth, lightpos) and the scene
+ * it names; checks that the scene still is where the run drew it;
+ * ray-traces E_true at every lit G-buffer pixel (depth < 1, lightpos.w >
+ * 0.5: where the gather runs) and scores the run's own E_ind (the
+ * attachment named indirect, in the bundled table lighting.indirect)
+ * against it over those pixels. Passes are found by what they write, never
+ * by name. --no-visibility drops the visibility between x and y (what the
  * RSM gather converges to) and also scores the whole-map RSM sum (every
- * texel of RUN/rsm.exr, uniform weights, no distance clamp: SPEC's formula
+ * texel of the RSM, the pass that writes flux; uniform weights, no distance clamp: SPEC's formula
  * through the CPU reference's rs_ref_indirect). -o DIR (staged): truth.exr
  * (indirect.R/G/B, spp.Y), truth.json, error.png, truth.png.
  * Last line "truth: rel L2 X, bias Y, PSNR Z dB over N lit pixels". */
@@ -72,11 +74,47 @@ static char *run_scene(const char *run)
     return out;
 }
 
-/* The layers NAMES (NC channels each, all one size) of RUN/PASS.exr, top
- * row first; WHY says what needs the file (for the message). */
-static int read_pass(const char *run, const char *pass, const char *why, const char *const *names,
-                     const int *nc, int n, rs_layer *out)
+/* The pass of RUN that writes attachment ATT (run.json "passes"), into
+ * NAME: truth finds the G-buffer, the RSM and the indirect term by what
+ * they write (lightpos, flux, indirect), never by a pass name. */
+static int pass_writing(const char *run, const char *att, char *name, size_t cap)
 {
+    char *jp = rs_path_join(run, "run.json");
+    char *text = rs_read_file_quiet(jp, NULL);
+    cJSON *j = text ? cJSON_Parse(text) : NULL;
+    const cJSON *p, *a;
+    int found = 0;
+    cJSON_ArrayForEach(p, cJSON_GetObjectItemCaseSensitive(j, "passes"))
+    {
+        cJSON_ArrayForEach(a, cJSON_GetObjectItemCaseSensitive(p, "attachments"))
+        {
+            const char *an = cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(a, "name"));
+            const char *pn = cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(p, "name"));
+            if (!found && an && pn && !strcmp(an, att)) {
+                snprintf(name, cap, "%s", pn);
+                found = 1;
+            }
+        }
+    }
+    if (!found)
+        snprintf(name, cap, "(no pass writes '%s')", att);
+    cJSON_Delete(j);
+    free(text);
+    free(jp);
+    return found ? RS_OK : RS_ERR;
+}
+
+/* The layers NAMES (NC channels each, all one size) of the EXR of the pass
+ * of RUN that writes NAMES[0], top row first; WHY says what needs the file
+ * (for the message). */
+static int read_pass(const char *run, const char *why, const char *const *names, const int *nc, int n,
+                     rs_layer *out)
+{
+    char pass[64];
+    if (pass_writing(run, names[0], pass, sizeof pass) != RS_OK) {
+        rs_error("%s/run.json: passes: no pass writes '%s' (%s)", run, names[0], why);
+        return RS_ERR;
+    }
     char *p = rs_sprintf("%s/%s.exr", run, pass);
     rs_layer *ls = NULL;
     int nl = 0, rc = RS_OK;
@@ -116,10 +154,19 @@ static void gbuf_free(gbuf *g)
 
 static int gbuf_read(const char *run, gbuf *g)
 {
-    static const char *const names[] = {"position", "normal", "depth", "lightpos"};
-    static const int nc[] = {4, 4, 1, 4};
+    /* lightpos first: the pass that writes it is the G-buffer */
+    static const char *const names[] = {"lightpos", "position", "normal", "depth"};
+    static const int nc[] = {4, 4, 4, 1};
     memset(g, 0, sizeof(*g));
-    return read_pass(run, "gbuffer", "truth reads the run's G-buffer", names, nc, 4, g->l);
+    rs_layer l[4];
+    memset(l, 0, sizeof(l));
+    if (read_pass(run, "truth reads the run's G-buffer", names, nc, 4, l) != RS_OK)
+        return RS_ERR;
+    g->l[G_LP] = l[0];
+    g->l[G_POS] = l[1];
+    g->l[G_NRM] = l[2];
+    g->l[G_DEPTH] = l[3];
+    return RS_OK;
 }
 
 static int is_lit(const gbuf *g, long i)
@@ -155,12 +202,12 @@ static int check_scene(const char *run, const rs_scene *s, const rs_truth_scene 
         off += th < 0 || fabsf(th - d) > 1e-3f * s->radius + 1e-4f * d;
     }
     if (worst_lp > 1e-3) {
-        rs_error("%s/gbuffer.exr: lightpos differs by %.3g from the light of %s: the scene moved since the run",
+        rs_error("%s: G-buffer: lightpos differs by %.3g from the light of %s: the scene moved since the run",
                  run, worst_lp, s->path);
         return RS_ERR;
     }
     if (off * 100 > tested) { /* a few grazing pixels may miss */
-        rs_error("%s/gbuffer.exr: position: %ld of %ld sampled pixels are not on the surfaces of %s seen from "
+        rs_error("%s: G-buffer: position: %ld of %ld sampled pixels are not on the surfaces of %s seen from "
                  "its eye: the scene moved since the run",
                  run, off, tested, s->path);
         return RS_ERR;
@@ -278,20 +325,20 @@ static float *rgb_of(const rs_layer *l)
     return o;
 }
 
-/* RUN/lighting.exr's E_ind as rgb (malloc'd), or NULL after an error. */
+/* The run's E_ind (the attachment named indirect) as rgb (malloc'd), or
+ * NULL after an error. */
 static float *run_indirect(const char *run, const rs_truth_image *img)
 {
     static const char *const names[] = {"indirect"};
     static const int nc[] = {4};
     rs_layer l;
     memset(&l, 0, sizeof(l));
-    if (read_pass(run, "lighting", "the run's E_ind: shaders generated before lighting.indirect need "
-                                   "regenerating",
+    if (read_pass(run, "the run's E_ind: shaders generated before the indirect attachment need regenerating",
                   names, nc, 1, &l) != RS_OK)
         return NULL;
     float *o = NULL;
     if (l.w != img->w || l.h != img->h)
-        rs_error("%s/lighting.exr: indirect: %dx%d, the G-buffer is %dx%d", run, l.w, l.h, img->w, img->h);
+        rs_error("%s: indirect: %dx%d, the G-buffer is %dx%d", run, l.w, l.h, img->w, img->h);
     else
         o = rgb_of(&l);
     rs_layer_free(&l);
@@ -318,12 +365,14 @@ int rs_truth_score_run(const char *run, const rs_truth_image *img, rs_truth_scor
 static int rsm_whole(const char *run, const rs_scene *sc, const gbuf *g, const unsigned char *lit, float *out,
                      int *rsm_size)
 {
-    static const char *const names[] = {"position", "normal", "flux"};
+    /* flux first: the pass that writes it is the RSM */
+    static const char *const names[] = {"flux", "position", "normal"};
     static const int nc[] = {4, 4, 4};
-    rs_layer r[3];
-    memset(r, 0, sizeof(r));
-    if (read_pass(run, "rsm", "--no-visibility scores the whole-map RSM", names, nc, 3, r) != RS_OK)
+    rs_layer got[3], r[3];
+    memset(got, 0, sizeof(got));
+    if (read_pass(run, "--no-visibility scores the whole-map RSM", names, nc, 3, got) != RS_OK)
         return RS_ERR;
+    r[0] = got[1], r[1] = got[2], r[2] = got[0]; /* position, normal, flux */
     const int size = *rsm_size = r[0].w;
     for (int k = 0; k < 3; k++)
         rs_layer_flip_rows(&r[k]); /* the CPU reference works in memory order (v = 0 is row 0) */
