@@ -7,7 +7,7 @@ PKGS="build-essential pkg-config clang libclang-rt-14-dev \
  libvulkan-dev vulkan-tools mesa-vulkan-drivers vulkan-validationlayers \
  libassimp-dev libopenexr-dev libpng-dev libstb-dev libcjson-dev \
  libinih-dev libxxhash-dev libcmocka-dev libmeshoptimizer-dev \
- chromium"
+ chromium ninja-build"
 missing=""
 for p in $PKGS; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then

@@ -37,6 +37,8 @@ int main(int argc, char **argv)
         return ref_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "bench"))
         return bench_main(argc - 1, argv + 1);
+    if (!strcmp(cmd, "matrix"))
+        return matrix_main(argc - 1, argv + 1);
     if (!strcmp(cmd, "--version")) {
         printf("rsmc %s\n", RS_VERSION);
         return 0;
