@@ -46,11 +46,13 @@ static int good_name(const char *s)
     return 1;
 }
 
+/* relative to the matrix file; canonical when it exists (stable edge paths) */
 static char *resolve(const mx_matrix *m, const char *p)
 {
-    if (p[0] == '/')
-        return rs_strdup(p);
-    return rs_path_join(m->base, p);
+    char *r = p[0] == '/' ? rs_strdup(p) : rs_path_join(m->base, p), abs[PATH_MAX];
+    if (realpath(r, abs))
+        free(r), r = rs_strdup(abs);
+    return r;
 }
 
 static void append_words(char **dst, const char *words)
