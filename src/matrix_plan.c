@@ -505,10 +505,13 @@ static void edge_inputs(rs_buf *b, const plan *p, const job *j, char **tmpl, int
     if (j->kind == J_RUN)
         for (int i = 0; i < n_scene_in[j->scene]; i++)
             ninja_path(b, scene_in[j->scene][i]);
-    if (j->kind == J_GOLDEN) {
-        char *g = rs_path_join(j->golden, "run.json");
-        ninja_path(b, g);
-        free(g);
+    if (j->kind == J_GOLDEN) { /* the golden's images and run.json: a replaced golden reruns its diff */
+        char **files = NULL;
+        int n = 0;
+        list_files(j->golden, 0, &files, &n);
+        for (int i = 0; i < n; i++)
+            ninja_path(b, files[i]), free(files[i]);
+        free(files);
     }
     if (p->m->tolerances && j->kind != J_GEN && j->kind != J_RUN && j->kind != J_STORE)
         ninja_path(b, p->m->tolerances);

@@ -99,11 +99,14 @@ static cJSON *sorted_unique(cJSON *arr)
     while (cJSON_GetArraySize(arr))
         v[k++] = cJSON_DetachItemFromArray(arr, 0);
     qsort(v, (size_t)k, sizeof(cJSON *), by_id);
+    const cJSON *last = NULL;
     for (int i = 0; i < k; i++) {
-        if (i && !strcmp(jstr(v[i], "id"), jstr(v[i - 1], "id")))
+        if (last && !strcmp(jstr(v[i], "id"), jstr(last, "id"))) {
             cJSON_Delete(v[i]);
-        else
+        } else {
             cJSON_AddItemToArray(arr, v[i]);
+            last = v[i];
+        }
     }
     free(v);
     return arr;
