@@ -8,6 +8,7 @@ int run_main(int argc, char **argv);   /* runtime/run.c */
 int diff_main(int argc, char **argv);  /* src/diff.c */
 int ref_main(int argc, char **argv);   /* src/ref.c */
 int bench_main(int argc, char **argv); /* src/bench.c */
+
 int matrix_main(int argc, char **argv); /* src/matrix.c */
 
 #endif

@@ -256,7 +256,8 @@ static const char *open_section(parse_ctx *c, const char *sec)
         c->sec_kind = 0;
         return NULL;
     }
-    if (sscanf(sec, "%15s %64s", kind, name) != 2 || !good_name(name) || strlen(sec) != strlen(kind) + 1 + strlen(name))
+    if (sscanf(sec, "%15s %64s", kind, name) != 2 || !good_name(name) ||
+        strlen(sec) != strlen(kind) + 1 + strlen(name))
         return "want [matrix], [variant NAME], [scene NAME] or [compare NAME] (NAME: letters, digits, ._=+-)";
     if (!strcmp(kind, "variant")) {
         if (m->n_variants >= MX_MAX_VARIANTS)
@@ -405,8 +406,8 @@ static rs_result validate_scene(mx_matrix *m, mx_scene *sc)
     rs_result rc = RS_OK;
     for (char *tok = strtok_r(t, " \t", &save); tok && rc == RS_OK; tok = strtok_r(NULL, " \t", &save)) {
         if (variant_index(m, tok) < 0) {
-            rs_error("%s:%d: [scene %s] variants = %s: '%s' is no [variant]", m->path, sc->variants_line, sc->name,
-                     sc->variants, tok);
+            rs_error("%s:%d: [scene %s] variants = %s: '%s' is no [variant]", m->path, sc->variants_line,
+                     sc->name, sc->variants, tok);
             rc = RS_ERR;
         }
     }
@@ -500,7 +501,7 @@ static rs_result parse_shard(const char *v, int *k, int *n)
 {
     char tail;
     return sscanf(v, "%d/%d%c", k, n, &tail) == 2 && *n >= 1 && *n <= 1000 && *k >= 1 && *k <= *n ? RS_OK
-                                                                                                   : RS_ERR;
+                                                                                                  : RS_ERR;
 }
 
 /* TEST_TOTAL_SHARDS / TEST_SHARD_INDEX (Bazel: index from 0) when no --shard */
@@ -510,8 +511,8 @@ static rs_result shard_from_env(mx_options *o)
     if (o->shards || !n || !*n)
         return RS_OK;
     long ln = 0, lk = -1;
-    if (rs_parse_long(n, &ln) != RS_OK || ln < 1 || ln > 1000 || !k || rs_parse_long(k, &lk) != RS_OK || lk < 0 ||
-        lk >= ln) {
+    if (rs_parse_long(n, &ln) != RS_OK || ln < 1 || ln > 1000 || !k || rs_parse_long(k, &lk) != RS_OK ||
+        lk < 0 || lk >= ln) {
         rs_error("TEST_TOTAL_SHARDS=%s TEST_SHARD_INDEX=%s: want 1..1000 shards and an index 0..N-1", n,
                  k ? k : "(unset)");
         return RS_ERR;
@@ -524,7 +525,8 @@ static int parse_opts(int argc, char **argv, const char **matrix, mx_options *o)
 {
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
-        int takes = !strcmp(a, "-o") || !strcmp(a, "--shard") || !strcmp(a, "--only") || !strcmp(a, "--update-golden");
+        int takes = !strcmp(a, "-o") || !strcmp(a, "--shard") || !strcmp(a, "--only") ||
+                    !strcmp(a, "--update-golden");
         if (takes && i + 1 >= argc)
             return usage_err("missing value after", a);
         if (!strcmp(a, "-o"))

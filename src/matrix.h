@@ -60,12 +60,12 @@ typedef struct mx_compare {
 } mx_compare;
 
 typedef struct mx_matrix {
-    char *path;     /* the matrix file as given */
-    char *abs_path; /* absolute */
-    char *base;     /* its folder: relative paths inside resolve here */
-    char *preset;   /* NULL: none */
-    char *sets;     /* for every variant, "" for none */
-    char *validate; /* backends run with --validate */
+    char *path;                /* the matrix file as given */
+    char *abs_path;            /* absolute */
+    char *base;                /* its folder: relative paths inside resolve here */
+    char *preset;              /* NULL: none */
+    char *sets;                /* for every variant, "" for none */
+    char *validate;            /* backends run with --validate */
     char *tolerances, *golden; /* absolute or NULL */
     char backends[MX_MAX_BACKENDS][16];
     int n_backends;
@@ -86,12 +86,12 @@ typedef struct mx_matrix {
 
 /* what the command line adds to a matrix */
 typedef struct mx_options {
-    const char *out;                 /* -o DIR */
-    int shard, shards;               /* 1-based K of N; 0 0: all */
-    const char *update_golden;       /* backends whose runs become the goldens, NULL none */
-    const char *only[MX_MAX_ONLY];   /* fnmatch patterns on the job groups */
+    const char *out;               /* -o DIR */
+    int shard, shards;             /* 1-based K of N; 0 0: all */
+    const char *update_golden;     /* backends whose runs become the goldens, NULL none */
+    const char *only[MX_MAX_ONLY]; /* fnmatch patterns on the job groups */
     int n_only;
-    const char *rsmc;                /* absolute path of this binary */
+    const char *rsmc; /* absolute path of this binary */
 } mx_options;
 
 /* matrix.c */

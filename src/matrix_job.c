@@ -36,7 +36,8 @@
 
 void mx_shell_quote(rs_buf *b, const char *s)
 {
-    if (*s && strspn(s, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_./=+:,@%-") == strlen(s)) {
+    if (*s &&
+        strspn(s, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_./=+:,@%-") == strlen(s)) {
         rs_buf_puts(b, s);
         return;
     }
@@ -88,7 +89,8 @@ static int run_child(char **cmd, const char *out_path, const char *err_path)
     if (pid < 0)
         return 127;
     if (pid == 0) {
-        int o = open(out_path, O_WRONLY | O_CREAT | O_TRUNC, 0644), e = open(err_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        int o = open(out_path, O_WRONLY | O_CREAT | O_TRUNC, 0644),
+            e = open(err_path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
         if (o < 0 || e < 0 || dup2(o, 1) < 0 || dup2(e, 2) < 0)
             _exit(127);
         execv(cmd[0], cmd);
@@ -175,8 +177,8 @@ static void hash_images(cJSON *r, const char *dir)
 static void record_run(cJSON *r, const char *dir)
 {
     cJSON *run = load_json(dir, "run.json");
-    static const char *const keys[] = {"backend", "api", "vendor", "renderer", "version",
-                                       "driver_name", "driver_info", "variant_key"};
+    static const char *const keys[] = {"backend", "api",         "vendor",      "renderer",
+                                       "version", "driver_name", "driver_info", "variant_key"};
     for (size_t i = 0; i < RS_COUNT(keys); i++)
         copy_string(r, run, keys[i]);
     cJSON_Delete(run);

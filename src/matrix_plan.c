@@ -21,7 +21,8 @@
 #include "util.h"
 
 enum { J_GEN, J_RUN, J_DIFF, J_SAME, J_REF, J_MODES, J_GOLDEN, J_COMPARE, J_STORE };
-static const char *const kind_names[] = {"gen", "run", "diff", "same", "ref", "modes", "golden", "compare", "store"};
+static const char *const kind_names[] = {"gen",   "run",    "diff",    "same", "ref",
+                                         "modes", "golden", "compare", "store"};
 
 typedef struct job {
     int kind;
@@ -177,8 +178,8 @@ static void plan_cell(plan *p, int s, int z, int v, int md, const char *group)
     for (int i = 0; i < m->n_pairs && (m->checks & MX_CHECK_PAIRS); i++) {
         int a = m->pairs[i][0], b = m->pairs[i][1];
         snprintf(col, sizeof col, "diff %s-%s", m->backends[a], m->backends[b]);
-        add_cmp(p, J_DIFF, find_run(p, s, z, v, md, a, 1, group), find_run(p, s, z, v, md, b, 1, group), cell, col,
-                group);
+        add_cmp(p, J_DIFF, find_run(p, s, z, v, md, a, 1, group), find_run(p, s, z, v, md, b, 1, group), cell,
+                col, group);
     }
 }
 
@@ -204,8 +205,8 @@ static void plan_product(plan *p)
                     plan_cell(p, s, z, v, md, group);
                 for (int b = 0; m->n_modes == 2 && (m->checks & MX_CHECK_MODES) && b < m->n_backends; b++) {
                     snprintf(col, sizeof col, "baked-vs-dynamic %s", m->backends[b]);
-                    add_cmp(p, J_MODES, find_run(p, s, z, v, 0, b, 1, group), find_run(p, s, z, v, 1, b, 1, group),
-                            group, col, group);
+                    add_cmp(p, J_MODES, find_run(p, s, z, v, 0, b, 1, group),
+                            find_run(p, s, z, v, 1, b, 1, group), group, col, group);
                 }
             }
     }
@@ -225,8 +226,8 @@ static rs_result plan_compares(plan *p)
             const mx_ref *r = e ? &c->b : &c->a;
             int b = mx_backend_index(m, kb[r->backend]);
             if (b < 0 || r->mode >= m->n_modes) {
-                rs_error("%s: [compare %s] %s = %s: backend and mode must be in [matrix] backends and modes", m->path,
-                         c->name, e ? "b" : "a", e ? c->b_text : c->a_text);
+                rs_error("%s: [compare %s] %s = %s: backend and mode must be in [matrix] backends and modes",
+                         m->path, c->name, e ? "b" : "a", e ? c->b_text : c->a_text);
                 return RS_ERR;
             }
             ends[e] = find_run(p, r->scene, 0, r->variant, r->mode, b, 1, group);
@@ -351,7 +352,8 @@ static char *model_path(const char *scene)
 {
     char *text = rs_read_file_quiet(scene, NULL), *save = NULL, *out = NULL;
     int in_model = 0;
-    for (char *ln = text ? strtok_r(text, "\r\n", &save) : NULL; ln && !out; ln = strtok_r(NULL, "\r\n", &save)) {
+    for (char *ln = text ? strtok_r(text, "\r\n", &save) : NULL; ln && !out;
+         ln = strtok_r(NULL, "\r\n", &save)) {
         ln += strspn(ln, " \t");
         if (*ln == '[')
             in_model = !strncmp(ln, "[model]", 7);
@@ -576,8 +578,9 @@ static char *ninja_text(const plan *p, char **tmpl, int n_tmpl, char ***scene_in
     rs_buf_puts(&b, " matrix --summarize .\n  description = summary.json junit.xml summary.html\n\n"
                     "rule regen\n  command =");
     regen_command(&b, p);
-    rs_buf_puts(&b, "\n  description = rsmc matrix (the matrix file changed)\n  generator = 1\n  restat = 1\n\n"
-                    "build build.ninja: regen");
+    rs_buf_puts(&b,
+                "\n  description = rsmc matrix (the matrix file changed)\n  generator = 1\n  restat = 1\n\n"
+                "build build.ninja: regen");
     ninja_path(&b, p->m->abs_path);
     rs_buf_puts(&b, " |");
     ninja_path(&b, p->o->rsmc);

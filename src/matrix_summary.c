@@ -121,8 +121,8 @@ static cJSON *drivers_of(const cJSON *jobs)
     {
         if (strcmp(jstr(j, "kind"), "run") || !*jstr(j, "renderer"))
             continue;
-        char *line = rs_sprintf("%s: %s | %s | %s %s", jstr(j, "backend"), jstr(j, "renderer"), jstr(j, "version"),
-                                jstr(j, "driver_name"), jstr(j, "driver_info"));
+        char *line = rs_sprintf("%s: %s | %s | %s %s", jstr(j, "backend"), jstr(j, "renderer"),
+                                jstr(j, "version"), jstr(j, "driver_name"), jstr(j, "driver_info"));
         const cJSON *d;
         int seen = 0;
         cJSON_ArrayForEach(d, out) seen |= !strcmp(d->valuestring, line);
@@ -185,10 +185,18 @@ static void xml_esc(rs_buf *b, const char *s)
 {
     for (; *s; s++) {
         switch (*s) {
-        case '<': rs_buf_puts(b, "&lt;"); break;
-        case '>': rs_buf_puts(b, "&gt;"); break;
-        case '&': rs_buf_puts(b, "&amp;"); break;
-        case '"': rs_buf_puts(b, "&quot;"); break;
+        case '<':
+            rs_buf_puts(b, "&lt;");
+            break;
+        case '>':
+            rs_buf_puts(b, "&gt;");
+            break;
+        case '&':
+            rs_buf_puts(b, "&amp;");
+            break;
+        case '"':
+            rs_buf_puts(b, "&quot;");
+            break;
         default:
             if ((unsigned char)*s >= 0x20 || *s == '\t')
                 rs_buf_append(b, s, 1);
@@ -215,10 +223,12 @@ static char *junit_text(const cJSON *s)
 {
     counts c = count(s);
     rs_buf b = {0};
-    rs_buf_printf(&b, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"rsmc matrix\" tests=\"%d\" "
-                      "failures=\"%d\" errors=\"%d\">\n<testsuite name=\"rsmc matrix\" tests=\"%d\" failures=\"%d\" "
-                      "errors=\"%d\">\n",
-                  c.cmp, c.fail, c.error, c.cmp, c.fail, c.error);
+    rs_buf_printf(
+        &b,
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"rsmc matrix\" tests=\"%d\" "
+        "failures=\"%d\" errors=\"%d\">\n<testsuite name=\"rsmc matrix\" tests=\"%d\" failures=\"%d\" "
+        "errors=\"%d\">\n",
+        c.cmp, c.fail, c.error, c.cmp, c.fail, c.error);
     const cJSON *e;
     cJSON_ArrayForEach(e, cJSON_GetObjectItemCaseSensitive(s, "comparisons"))
     {
@@ -276,7 +286,10 @@ static void html_cell(rs_buf *b, const cJSON *e)
 {
     const char *st = jstr(e, "status");
     const cJSON *w = cJSON_GetObjectItemCaseSensitive(e, "worst");
-    rs_buf_printf(b, "<td class=\"%s\">", !strcmp(st, "pass") ? "pass" : !strcmp(st, "fail") ? "fail" : "error");
+    rs_buf_printf(b, "<td class=\"%s\">",
+                  !strcmp(st, "pass")   ? "pass"
+                  : !strcmp(st, "fail") ? "fail"
+                                        : "error");
     if (*jstr(e, "report")) {
         rs_buf_puts(b, "<a href=\"");
         xml_esc(b, jstr(e, "report"));
@@ -318,7 +331,8 @@ static void html_grid(rs_buf *b, const cJSON *cmps)
     }
     qsort(cols, (size_t)nc, sizeof(char *), by_col);
     const cJSON **cell = rs_calloc((size_t)nr * nc + 1, sizeof(cJSON *));
-    cJSON_ArrayForEach(e, cmps) cell[index_of(rows, nr, jstr(e, "row")) * nc + index_of(cols, nc, jstr(e, "column"))] = e;
+    cJSON_ArrayForEach(e, cmps)
+        cell[index_of(rows, nr, jstr(e, "row")) * nc + index_of(cols, nc, jstr(e, "column"))] = e;
     rs_buf_puts(b, "<table class=\"grid\">\n<tr><th>scene / variant / mode</th>");
     for (int c = 0; c < nc; c++) {
         rs_buf_puts(b, "<th>");
@@ -370,15 +384,17 @@ static char *html_text(const cJSON *s)
 {
     counts c = count(s);
     rs_buf b = {0};
-    rs_buf_puts(&b, "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>rsmc matrix</title>\n<style>\n"
-                    "body{font:13px sans-serif;margin:16px;background:#fafafa}\n"
-                    "table.grid{border-collapse:collapse}\n"
-                    ".grid td,.grid th{border:1px solid #999;padding:4px 6px;vertical-align:top}\n"
-                    ".grid th{background:#dde}\n th.row{text-align:left;white-space:nowrap}\n"
-                    "td.pass{background:#b7e4b0} td.fail{background:#f4a3a3} td.error{background:#f7d26a}\n"
-                    "td.none{background:#eee} a{color:#000}\n</style></head><body>\n");
-    rs_buf_printf(&b, "<h1>rsmc matrix</h1>\n<p>%d comparisons: %d pass, %d fail, %d error; %d jobs, %d failed</p>\n",
-                  c.cmp, c.pass, c.fail, c.error, c.jobs, c.job_errors);
+    rs_buf_puts(&b,
+                "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>rsmc matrix</title>\n<style>\n"
+                "body{font:13px sans-serif;margin:16px;background:#fafafa}\n"
+                "table.grid{border-collapse:collapse}\n"
+                ".grid td,.grid th{border:1px solid #999;padding:4px 6px;vertical-align:top}\n"
+                ".grid th{background:#dde}\n th.row{text-align:left;white-space:nowrap}\n"
+                "td.pass{background:#b7e4b0} td.fail{background:#f4a3a3} td.error{background:#f7d26a}\n"
+                "td.none{background:#eee} a{color:#000}\n</style></head><body>\n");
+    rs_buf_printf(
+        &b, "<h1>rsmc matrix</h1>\n<p>%d comparisons: %d pass, %d fail, %d error; %d jobs, %d failed</p>\n",
+        c.cmp, c.pass, c.fail, c.error, c.jobs, c.job_errors);
     html_grid(&b, cJSON_GetObjectItemCaseSensitive(s, "comparisons"));
     html_jobs(&b, s);
     rs_buf_puts(&b, "</body></html>\n");
@@ -405,8 +421,8 @@ static rs_result write_all(const char *dir, const cJSON *s)
 static void print_counts(const cJSON *s, const char *dir)
 {
     counts c = count(s);
-    printf("matrix: %d comparisons: %d pass, %d fail, %d error; %d jobs, %d failed (%s/summary.html)\n", c.cmp, c.pass,
-           c.fail, c.error, c.jobs, c.job_errors, dir);
+    printf("matrix: %d comparisons: %d pass, %d fail, %d error; %d jobs, %d failed (%s/summary.html)\n",
+           c.cmp, c.pass, c.fail, c.error, c.jobs, c.job_errors, dir);
 }
 
 int mx_summarize_main(int argc, char **argv)
