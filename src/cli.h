@@ -11,4 +11,6 @@ int bench_main(int argc, char **argv); /* src/bench.c */
 int truth_main(int argc, char **argv); /* src/truth_run.c */
 int tune_main(int argc, char **argv);  /* src/tune.c */
 
+int matrix_main(int argc, char **argv); /* src/matrix.c */
+
 #endif

@@ -102,6 +102,15 @@ static const rs_help_opt tune_opts[] = {
     {"-h, --help", "print this help", ""},
 };
 
+static const rs_help_opt matrix_opts[] = {
+    {"MATRIX.ini", "the matrix: variants, scenes, backends, sizes, modes, comparisons (docs/SCALE.md)", "required"},
+    {"-o DIR", "where build.ninja, plan.json and (after ninja) the summary go", "required"},
+    {"--shard K/N", "write the graph of shard K of N only (also TEST_SHARD_INDEX / TEST_TOTAL_SHARDS)", "all jobs"},
+    {"--only GROUP", "only that group of jobs: a scene/variant or a [compare] section (repeatable)", "all"},
+    {"--update-golden BACKEND", "store that backend's runs (comma-separated list) as the golden set", "off"},
+    {"-h, --help", "print this help", ""},
+};
+
 typedef struct help_cmd {
     const char *name;
     const char *synopsis; /* compact, for usage errors */
@@ -155,6 +164,14 @@ static const help_cmd cmds[] = {
      "Sweeps rsm.samples, rsm.radius and rsm.weighting, times each variant and scores it\n"
      "against one truth of the scene; writes the Pareto front and best.ini.",
      "the cheapest variant for a time budget or a quality target", OPTS(tune_opts)},
+    {"matrix", "rsmc matrix MATRIX.ini [--shard K/N] [--only GROUP]... [--update-golden BACKEND] -o DIR",
+     "rsmc matrix MATRIX.ini [--shard K/N] [--only GROUP]... [--update-golden BACKEND[,...]] -o DIR\n"
+     "rsmc matrix --merge DIR... -o OUT     merge the summaries of shard folders into one\n"
+     "rsmc matrix --summarize DIR          summary.json, junit.xml, summary.html (the last edge)\n"
+     "rsmc matrix --job ... | --store-golden ...   the other edges of build.ninja (internal)",
+     "Writes the equivalence matrix (variants x scenes x backends x sizes x modes, the pairs to\n"
+     "compare, goldens) as DIR/build.ninja; `ninja -C DIR` runs it and merges the results.",
+     "the equivalence suite as a Ninja build graph, shardable", OPTS(matrix_opts)},
 };
 #undef OPTS
 

@@ -16,7 +16,7 @@ static cmd_fn find_cmd(const char *name)
         const char *name;
         cmd_fn fn;
     } cmds[] = {{"gen", gen_main}, {"run", run_main}, {"diff", diff_main}, {"ref", ref_main}, {"bench", bench_main},
-                 {"truth", truth_main}, {"tune", tune_main}};
+                 {"truth", truth_main}, {"tune", tune_main}, {"matrix", matrix_main}};
     for (size_t i = 0; i < RS_COUNT(cmds); i++)
         if (!strcmp(cmds[i].name, name))
             return cmds[i].fn;
@@ -36,7 +36,7 @@ static int help_main(int argc, char **argv)
         return RS_EXIT_BAD_INPUT;
     }
     if (rs_help_print(stdout, argc > 1 ? argv[1] : NULL) != RS_OK) {
-        rs_error("help: unknown command '%s' (want gen, run, diff, ref, bench or scenes)", argv[1]);
+        rs_error("help: unknown command '%s' (want gen, run, diff, ref, bench, truth, tune, matrix or scenes)", argv[1]);
         return RS_EXIT_BAD_INPUT;
     }
     return 0;
@@ -45,7 +45,7 @@ static int help_main(int argc, char **argv)
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        rs_error("no command (want gen, run, diff, ref, bench or help; rsmc help lists their options)");
+        rs_error("no command (want gen, run, diff, ref, bench, truth, tune, matrix or help; rsmc help lists their options)");
         return RS_EXIT_BAD_INPUT;
     }
     const char *cmd = argv[1];
@@ -59,7 +59,7 @@ int main(int argc, char **argv)
         return help_main(argc - 1, argv + 1);
     cmd_fn fn = find_cmd(cmd);
     if (!fn) {
-        rs_error("unknown command '%s' (want gen, run, diff, ref, bench or help)", cmd);
+        rs_error("unknown command '%s' (want gen, run, diff, ref, bench, truth, tune, matrix or help)", cmd);
         return RS_EXIT_BAD_INPUT;
     }
     for (int i = 2; i < argc; i++)

@@ -6,7 +6,7 @@
 # without a warning; progress only on a terminal (script(1) gives a pty).
 source "$(dirname "$0")/../lib.sh"
 cd "$ROOT"
-CMDS="gen run diff ref bench truth tune"
+CMDS="gen run diff ref bench truth tune matrix"
 
 # ---- help pages -------------------------------------------------------------
 for c in $CMDS; do
@@ -55,6 +55,7 @@ sample() {
         N | S | W | H) echo 64 ;;
         R) echo 2 ;;
         T | Q) echo 1.5 ;;
+        K/N) echo 1/2 ;;
         KEY=VALUE) echo rsm.samples=8 ;;
         KEY=V1,V2,...) echo rsm.samples=8,16 ;;
         *'|'*) echo "${1%%|*}" ;;
@@ -75,10 +76,14 @@ for c in $CMDS; do
 done
 check "the parsers know no option their help leaves out" python3 - "$T" <<'PY'
 import re, sys
-files = {"gen": "gen/gen.c", "run": "runtime/run.c", "diff": "src/diff.c", "ref": "src/ref.c", "bench": "src/bench.c"}
+files = {"gen": "gen/gen.c", "run": "runtime/run.c", "diff": "src/diff.c", "ref": "src/ref.c", "bench": "src/bench.c",
+         "matrix": "src/matrix.c"}
 bad = []
 for cmd, path in files.items():
-    helped = set(re.findall(r"^  (-[^ ,]+)", open("%s/help-%s" % (sys.argv[1], cmd)).read(), re.M))
+    page = open("%s/help-%s" % (sys.argv[1], cmd)).read()
+    # the options, and the mode switches of the usage lines (matrix --merge)
+    helped = set(re.findall(r"^  (-[^ ,]+)", page, re.M)) | set(re.findall(r"rsmc \w+ (--[-a-z]+)", page))
+    helped |= set(re.findall(r"\| (--[-a-z]+)", page))
     src = set(re.findall(r'strcmp\([^,()]+, "(-[-A-Za-z0-9]+)"\)', open(path).read()))
     bad += ["%s %s" % (cmd, f) for f in sorted(src - helped)]
 assert not bad, bad
@@ -88,7 +93,7 @@ import re, sys
 man = open("docs/rsmc.1").read().replace("\\-", "-").replace("\\e", "\\")
 sections = dict(re.findall(r"^\.SS rsmc (\w+)\n(.*?)(?=^\.S[SH] )", man, re.M | re.S))
 bad = []
-for cmd in ["gen", "run", "diff", "ref", "bench", "truth", "tune"]:
+for cmd in ["gen", "run", "diff", "ref", "bench", "truth", "tune", "matrix"]:
     text = sections.get(cmd, "")
     for f in re.findall(r"^  (-[^ ,]+)", open("%s/help-%s" % (sys.argv[1], cmd)).read(), re.M):
         if f in ("-h",):
