@@ -932,6 +932,301 @@ static void bench_triangles(bench_ctx *b)
     rs_buf_puts(&b->md, "\n");
 }
 
+/* 5. Fetch and maths in the pass that gathers the RSM. Probe variants of
+ * the templates, each with the gather loop body rewritten (the same loop,
+ * addresses and everything around it), timed alternating with the real
+ * variant: real - fetch_only is the shading maths, fetch_only - no_fetch
+ * the RSM fetches, no_fetch the rest of the pass. The probes are copies of
+ * the template folder made here: the templates themselves stay untouched. */
+
+/* The gather loop body as the templates have it today, matched exactly: a
+ * template that no longer has it fails the bench (probe_rewrite) rather
+ * than time a probe that measures something else. */
+static const char gather_body[] = "        vec3 xi = texelFetch(rsm_position, t, 0).xyz;\n"
+                                  "        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;\n"
+                                  "        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;\n"
+                                  "        vec3 r = x - xi;\n"
+                                  "        float d2 = max(dot(r, r), dmin2);\n"
+                                  "        sum += RSM_WEIGHTS[i] * phi * max(0.0, dot(ni, r)) * max(0.0, dot(n, "
+                                  "-r)) / (d2 * d2);\n";
+
+#define PROBE_MARK "// rsmc bench fetch probe: "
+
+typedef struct fetch_probe {
+    const char *tag, *label;
+    const char *body; /* NULL: the real variant (gather_body) */
+} fetch_probe;
+
+/* Each probe keeps what it fetches live (summed into the result) so that
+ * the compiler cannot drop the fetches the probe is meant to time. */
+static const fetch_probe fetch_probes[] = {
+    {"real", "as the templates have it: position + normal + flux, shading maths", NULL},
+    {"fetch_only", "the same three fetches, maths removed",
+     "        " PROBE_MARK "fetch_only\n"
+     "        vec3 xi = texelFetch(rsm_position, t, 0).xyz;\n"
+     "        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;\n"
+     "        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;\n"
+     "        sum += xi + ni + phi;\n"},
+    {"flux_only", "flux only (one fetch)",
+     "        " PROBE_MARK "flux_only\n"
+     "        sum += texelFetch(rsm_flux, t, 0).rgb;\n"},
+    {"no_fetch", "no RSM fetch (loop, addresses, shadow and G-buffer fetches remain)",
+     "        " PROBE_MARK "no_fetch\n"
+     "        sum += vec3(t.xyy);\n"},
+};
+enum { N_PROBES = (int)RS_COUNT(fetch_probes) };
+
+/* The template folder gen uses: RSMC_TEMPLATES, else the bundled one. */
+static char *templates_dir(void)
+{
+    const char *env = getenv("RSMC_TEMPLATES");
+    return env && *env ? rs_strdup(env) : rs_data_dir("templates", "common.glsl");
+}
+
+/* TEXT with every occurrence of FROM replaced by TO, into OUT; returns the
+ * number of occurrences. */
+static int replace_all(const char *text, const char *from, const char *to, rs_buf *out)
+{
+    int n = 0;
+    size_t fl = strlen(from);
+    for (const char *q = text;;) {
+        const char *hit = strstr(q, from);
+        if (!hit) {
+            rs_buf_puts(out, q);
+            return n;
+        }
+        rs_buf_append(out, q, (size_t)(hit - q));
+        rs_buf_puts(out, to);
+        q = hit + fl;
+        n++;
+    }
+}
+
+/* Copies the plain files of folder SRC into DST (created) with the gather
+ * loop body replaced by BODY; returns how many times it was replaced (-1:
+ * a file could not be read or written). */
+static int probe_copy(const char *src, const char *dst, const char *body)
+{
+    DIR *d = opendir(src);
+    if (!d || rs_mkdir_p(dst) != RS_OK) {
+        if (d)
+            closedir(d);
+        return -1;
+    }
+    int hits = 0;
+    struct dirent *de;
+    while (hits >= 0 && (de = readdir(d)) != NULL) {
+        char *sp = rs_path_join(src, de->d_name), *dp = rs_path_join(dst, de->d_name);
+        size_t len = 0;
+        char *text = de->d_name[0] != '.' && !rs_is_dir(sp) ? rs_read_file_quiet(sp, &len) : NULL;
+        if (text) {
+            rs_buf out = {0};
+            hits += replace_all(text, gather_body, body, &out);
+            if (rs_write_file_atomic(dp, out.data ? out.data : "", out.len) != RS_OK)
+                hits = -1;
+            rs_buf_free(&out);
+        }
+        free(text);
+        free(sp);
+        free(dp);
+    }
+    closedir(d);
+    return hits;
+}
+
+/* gen --preset seed of the probe P from the templates in TDIR (the variant
+ * folder, malloc'd), or NULL with the bench failed. */
+static char *probe_gen(bench_ctx *b, const fetch_probe *p, const char *tdir)
+{
+    char *tpl = rs_sprintf("%s/probe-%s", b->work, p->tag);
+    char *sh = NULL;
+    int hits = probe_copy(tdir, tpl, p->body);
+    if (hits != 1) {
+        rs_error("bench: fetch probe %s: the RSM gather loop body (gather_body in src/bench.c) occurs %d "
+                 "times in the templates of %s, not once: the templates changed; update the probes",
+                 p->tag, hits, tdir);
+        b->failed = 1;
+    } else {
+        char *old = getenv("RSMC_TEMPLATES") ? rs_strdup(getenv("RSMC_TEMPLATES")) : NULL;
+        setenv("RSMC_TEMPLATES", tpl, 1);
+        char tag[64];
+        snprintf(tag, sizeof tag, "probe-%s", p->tag);
+        sh = gen_variant(b, tag, NULL);
+        if (old)
+            setenv("RSMC_TEMPLATES", old, 1);
+        else
+            unsetenv("RSMC_TEMPLATES");
+        free(old);
+    }
+    free(tpl);
+    return sh;
+}
+
+/* The bytes of one texel of every input of pass P that BODY fetches
+ * (texelFetch(SAMPLER, ...), SAMPLER an input of P), summed. */
+static double probe_fetch_bytes(const rt_manifest *m, const rt_pass_desc *p, const char *body)
+{
+    double sum = 0;
+    for (const char *q = strstr(body, "texelFetch("); q; q = strstr(q + 1, "texelFetch(")) {
+        const char *name = q + strlen("texelFetch("), *end = strchr(name, ',');
+        for (int i = 0; end && i < p->n_inputs; i++) {
+            const rt_input_desc *in = &p->inputs[i];
+            if (strlen(in->sampler) == (size_t)(end - name) && !strncmp(in->sampler, name, (size_t)(end - name)))
+                sum += rt_format_bytes(m->passes[in->pass].outputs[in->attachment].format);
+        }
+    }
+    return sum;
+}
+
+/* The pass of the manifest in SH whose fragment shader holds the probe
+ * marker of P (the pass the rewrite reached, by what it holds, not by name)
+ * into PASS; its RSM bytes fetched per pixel (rsm.samples x the bytes of
+ * every input BODY fetches) into *BYTES. RS_ERR with the bench failed when
+ * no pass has the marker. */
+static int probe_pass(bench_ctx *b, const char *sh, const fetch_probe *p, const char *body, char pass[32],
+                      double *bytes)
+{
+    rt_manifest m;
+    if (rt_manifest_load(sh, &m) != RS_OK) {
+        b->failed = 1;
+        return RS_ERR;
+    }
+    char mark[96], samples[32] = "0";
+    snprintf(mark, sizeof mark, PROBE_MARK "%s\n", p->tag);
+    rs_variant_value_text(&m.params, "rsm.samples", samples, sizeof samples);
+    int found = -1;
+    for (int i = 0; i < m.n_passes && found < 0; i++)
+        if (m.passes[i].frag.glsl && strstr(m.passes[i].frag.glsl, p->body ? mark : gather_body))
+            found = i;
+    if (found >= 0) {
+        snprintf(pass, 32, "%s", m.passes[found].name);
+        *bytes = atof(samples) * probe_fetch_bytes(&m, &m.passes[found], body);
+    } else {
+        rs_error("bench: fetch probe %s: no pass of %s has the rewritten gather loop", p->tag, sh);
+        b->failed = 1;
+    }
+    rt_manifest_free(&m);
+    return found >= 0 ? RS_OK : RS_ERR;
+}
+
+typedef struct probe_set {
+    char *sh[N_PROBES]; /* the variants; [0] is b->seed (not owned) */
+    char pass[32];      /* the pass the gather loop is in */
+    double bytes[N_PROBES];
+} probe_set;
+
+/* Generates every probe and checks that each rewrite reached one pass, the
+ * same one. RS_ERR with the bench failed otherwise. */
+static int probe_setup(bench_ctx *b, probe_set *ps)
+{
+    char *tdir = templates_dir();
+    int rc = tdir ? RS_OK : RS_ERR;
+    for (int i = 0; i < N_PROBES && rc == RS_OK; i++) {
+        const fetch_probe *p = &fetch_probes[i];
+        char pass[32] = "";
+        ps->sh[i] = p->body ? probe_gen(b, p, tdir) : b->seed;
+        if (!ps->sh[i] || probe_pass(b, ps->sh[i], p, p->body ? p->body : gather_body, pass, &ps->bytes[i]) != RS_OK)
+            rc = RS_ERR;
+        else if (i && strcmp(pass, ps->pass)) {
+            rs_error("bench: fetch probe %s rewrote pass %s, the real gather is in %s", p->tag, pass, ps->pass);
+            rc = RS_ERR;
+        }
+        if (rc == RS_OK && !i)
+            snprintf(ps->pass, sizeof ps->pass, "%s", pass);
+    }
+    if (!tdir)
+        rs_error("bench: fetch probes: no template folder (set RSMC_TEMPLATES)");
+    if (rc != RS_OK)
+        b->failed = 1;
+    free(tdir);
+    return rc;
+}
+
+static void probe_free(probe_set *ps)
+{
+    for (int i = 1; i < N_PROBES; i++)
+        free(ps->sh[i]);
+}
+
+/* ROUNDS rounds of one run of every probe in turn (so that a change in the
+ * load falls on all of them); the median time of the gather pass of each
+ * into MS. */
+static void probe_time(bench_ctx *b, const probe_set *ps, const char *backend, const char *scene, int size,
+                       int rounds, double ms[N_PROBES])
+{
+    double t[N_PROBES][AB_MAX_ROUNDS];
+    for (int k = 0; k < rounds; k++)
+        for (int i = 0; i < N_PROBES; i++) {
+            char tag[96];
+            snprintf(tag, sizeof tag, "%s-probe-%s-%d", backend, fetch_probes[i].tag, k);
+            cJSON *r = run_once(b, ps->sh[i], backend, scene, size, tag);
+            t[i][k] = r ? pass_ms(r, ps->pass) : NAN;
+            cJSON_Delete(r);
+        }
+    for (int i = 0; i < N_PROBES; i++)
+        ms[i] = median(t[i], rounds);
+}
+
+/* The rows and the split of one backend: maths = real - fetch_only, fetch =
+ * fetch_only - no_fetch, rest = no_fetch (the probes' order). */
+static void probe_report(bench_ctx *b, const probe_set *ps, const char *backend, const double ms[N_PROBES],
+                         cJSON *bj)
+{
+    cJSON *e = cJSON_AddObjectToObject(bj, backend);
+    cJSON *rows = cJSON_AddArrayToObject(e, "probes");
+    for (int i = 0; i < N_PROBES; i++) {
+        rs_buf_printf(&b->md, "| %s | %s | %.2f | %.0f |\n", backend, fetch_probes[i].label, ms[i], ps->bytes[i]);
+        cJSON *r = cJSON_CreateObject();
+        cJSON_AddStringToObject(r, "probe", fetch_probes[i].tag);
+        cJSON_AddNumberToObject(r, "ms", ms[i]);
+        cJSON_AddNumberToObject(r, "rsm_bytes_per_pixel", ps->bytes[i]);
+        cJSON_AddItemToArray(rows, r);
+    }
+    double maths = ms[0] - ms[1], fetch = ms[1] - ms[N_PROBES - 1], rest = ms[N_PROBES - 1];
+    cJSON_AddNumberToObject(e, "maths_ms", maths);
+    cJSON_AddNumberToObject(e, "fetch_ms", fetch);
+    cJSON_AddNumberToObject(e, "rest_ms", rest);
+    rs_buf_printf(&b->md, "| %s split | maths %.2f ms, RSM fetch %.2f ms, rest %.2f ms (of %.2f) | | |\n", backend,
+                  maths, fetch, rest, ms[0]);
+}
+
+static void bench_fetch_probes(bench_ctx *b, const char *cornell, int sz, int rounds)
+{
+    probe_set ps;
+    memset(&ps, 0, sizeof ps);
+    if (probe_setup(b, &ps) != RS_OK) {
+        probe_free(&ps);
+        return;
+    }
+    rs_buf_printf(&b->md,
+                  "## Fetch and maths in the %s pass (%dx%d, Cornell box; the RSM gather loop body "
+                  "rewritten; %d alternating rounds, medians)\n\n"
+                  "| backend | gather loop body | %s ms | RSM bytes fetched per pixel |\n|---|---|---:|---:|\n",
+                  ps.pass, sz, sz, rounds, ps.pass);
+    cJSON *fj = cJSON_AddObjectToObject(b->root, "fetch_probes");
+    cJSON_AddStringToObject(fj, "pass", ps.pass);
+    cJSON_AddStringToObject(fj, "scene", "cornell-box");
+    cJSON_AddNumberToObject(fj, "size", sz);
+    cJSON_AddNumberToObject(fj, "rounds", rounds);
+    cJSON *bj = cJSON_AddObjectToObject(fj, "backends");
+    for (int be = 0; be < 2 && !b->failed; be++) { /* gl, vk */
+        double ms[N_PROBES];
+        probe_time(b, &ps, backends[be], cornell, sz, rounds, ms);
+        if (!b->failed)
+            probe_report(b, &ps, backends[be], ms, bj);
+    }
+    rs_buf_puts(&b->md, "\nRSM bytes per pixel: rsm.samples x the texel bytes of the attachments the loop body "
+                        "fetches (manifest formats), every sample inside the RSM.\n\n");
+    probe_free(&ps);
+}
+
+/* The rsmc children bench_fetch_probes starts: a gen per probe, then every
+ * variant on gl and vk per round (for the progress line). */
+static int fetch_probe_children(int rounds)
+{
+    return (N_PROBES - 1) + 2 * N_PROBES * rounds;
+}
+
 /* ------------------------------------------------------------ command */
 
 typedef struct bench_args {
@@ -970,6 +1265,7 @@ static int planned_children(const bench_args *a)
     if (a->gen_only)
         return n;
     n += 2 + sizes * N_BACKENDS + N_BACKENDS * 2 * rounds + 2 * 2 * rounds; /* variants, sizes, baked, formats */
+    n += fetch_probe_children(rounds);
     if (!a->quick) {
         int sweeps = 0;
         for (int i = 0; i < N_MEASURES; i++)
@@ -1026,6 +1322,7 @@ static int bench_runs(bench_ctx *b)
     bench_sizes(b, cornell);
     bench_baked(b, cornell, sz, rounds);
     bench_formats(b, cornell, sz, rounds);
+    bench_fetch_probes(b, cornell, sz, rounds);
     if (!b->quick) {
         bench_samples(b, cornell);
         bench_triangles(b);

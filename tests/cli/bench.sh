@@ -40,6 +40,36 @@ assert head in md, head
 assert "seed variant: %d passes x 2 stages" % len(passes) in md
 PY
 check "bench.md has the tables" grep -q "Baked vs --mode dynamic" "$T/b/bench.md"
+# the fetch probes: the gather pass on gl and vk, every probe timed, and the
+# RSM bytes per pixel that the manifest's formats and rsm.samples give
+check "fetch_probes: times > 0, bytes per pixel from the manifest" python3 - "$T/sh/manifest.json" "$T/b/bench.json" "$T/b/bench.md" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+fp = json.load(open(sys.argv[2]))["fetch_probes"]
+gather = [p for p in m["passes"] if "RSM_POINTS" in p["placeholders"].split()]
+assert len(gather) == 1 and fp["pass"] == gather[0]["name"], (fp, gather)
+assert fp["size"] == 64 and fp["rounds"] == 1, fp
+fmt = {(p["name"], o["name"]): o["format"] for p in m["passes"] for o in p["outputs"]}
+size = {"rgba32f": 16, "rgba16f": 8, "r32f": 4, "r16f": 2, "d32f": 4, "rgba8": 4}
+texel = {i["sampler"]: size[fmt[(i["pass"], i["attachment"])]] for i in gather[0]["inputs"]}
+n = m["parameters"]["rsm.samples"]
+three = n * (texel["rsm_position"] + texel["rsm_normal"] + texel["rsm_flux"])
+want = {"real": three, "fetch_only": three, "flux_only": n * texel["rsm_flux"], "no_fetch": 0}
+assert three == 151 * (16 + 8 + 8), three  # the seed variant's formats
+assert sorted(fp["backends"]) == ["gl", "vk"], fp
+for be, e in fp["backends"].items():
+    got = {r["probe"]: r["rsm_bytes_per_pixel"] for r in e["probes"]}
+    assert got == want, (be, got, want)
+    assert all(r["ms"] > 0 for r in e["probes"]), (be, e)
+    ms = {r["probe"]: r["ms"] for r in e["probes"]}
+    assert abs(e["maths_ms"] - (ms["real"] - ms["fetch_only"])) < 1e-6, e
+    assert abs(e["fetch_ms"] - (ms["fetch_only"] - ms["no_fetch"])) < 1e-6, e
+    assert e["rest_ms"] == ms["no_fetch"], e
+md = open(sys.argv[3]).read()
+assert "## Fetch and maths in the %s pass" % fp["pass"] in md
+for be in ("gl", "vk"):
+    assert ("| %s split | maths " % be) in md, be
+PY
 check "bench leaves no work folder" test ! -e "$T/b/work" -a ! -e "$T/b.work"
 
 # A failed child ends the bench (a table of nan would be a lie): exit 2, one
@@ -62,4 +92,12 @@ mkdir -p "$T/empty-templates"
 bench_fails "bench with gen failing" \
     "bench: '.*/rsmc gen --preset seed .*' failed \(exit 2\): .*empty-templates.*; log: " \
     "$T/bg" RSMC_TEMPLATES="$T/empty-templates"
+# A gather loop that is not the one the probes rewrite fails the bench (a
+# probe that changed nothing would time the real pass under a probe's name).
+mkdir -p "$T/edited-templates" && cp templates/* "$T/edited-templates/"
+sed -i 's/max(dot(r, r), dmin2)/max(dot(r, r), dmin2 * 1.0)/' "$T/edited-templates/lighting.frag"
+check_err "bench with a changed gather loop: exit 2, one line" \
+    "bench: fetch probe fetch_only: the RSM gather loop body .* occurs 0 times in the templates of .*edited-templates" \
+    env RSMC_TEMPLATES="$T/edited-templates" "$RSMC" bench --quick -o "$T/be"
+check "bench with a changed gather loop: no output folder" test ! -e "$T/be"
 check_exit "bench rejects unknown flags" 2 "$RSMC" bench --bogus
