@@ -942,13 +942,14 @@ static void bench_triangles(bench_ctx *b)
 /* The gather loop body as the templates have it today, matched exactly: a
  * template that no longer has it fails the bench (probe_rewrite) rather
  * than time a probe that measures something else. */
-static const char gather_body[] = "        vec3 xi = texelFetch(rsm_position, t, 0).xyz;\n"
-                                  "        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;\n"
-                                  "        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;\n"
-                                  "        vec3 r = x - xi;\n"
-                                  "        float d2 = max(dot(r, r), dmin2);\n"
-                                  "        sum += RSM_WEIGHTS[i] * phi * max(0.0, dot(ni, r)) * max(0.0, dot(n, "
-                                  "-r)) / (d2 * d2);\n";
+static const char gather_body[] =
+    "        vec3 xi = texelFetch(rsm_position, t, 0).xyz;\n"
+    "        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;\n"
+    "        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;\n"
+    "        vec3 r = x - xi;\n"
+    "        float d2 = max(dot(r, r), dmin2);\n"
+    "        sum += RSM_WEIGHTS[i] * phi * max(0.0, dot(ni, r)) * max(0.0, dot(n, "
+    "-r)) / (d2 * d2);\n";
 
 #define PROBE_MARK "// rsmc bench fetch probe: "
 
@@ -1071,7 +1072,8 @@ static double probe_fetch_bytes(const rt_manifest *m, const rt_pass_desc *p, con
         const char *name = q + strlen("texelFetch("), *end = strchr(name, ',');
         for (int i = 0; end && i < p->n_inputs; i++) {
             const rt_input_desc *in = &p->inputs[i];
-            if (strlen(in->sampler) == (size_t)(end - name) && !strncmp(in->sampler, name, (size_t)(end - name)))
+            if (strlen(in->sampler) == (size_t)(end - name) &&
+                !strncmp(in->sampler, name, (size_t)(end - name)))
                 sum += rt_format_bytes(m->passes[in->pass].outputs[in->attachment].format);
         }
     }
@@ -1125,10 +1127,12 @@ static int probe_setup(bench_ctx *b, probe_set *ps)
         const fetch_probe *p = &fetch_probes[i];
         char pass[32] = "";
         ps->sh[i] = p->body ? probe_gen(b, p, tdir) : b->seed;
-        if (!ps->sh[i] || probe_pass(b, ps->sh[i], p, p->body ? p->body : gather_body, pass, &ps->bytes[i]) != RS_OK)
+        if (!ps->sh[i] ||
+            probe_pass(b, ps->sh[i], p, p->body ? p->body : gather_body, pass, &ps->bytes[i]) != RS_OK)
             rc = RS_ERR;
         else if (i && strcmp(pass, ps->pass)) {
-            rs_error("bench: fetch probe %s rewrote pass %s, the real gather is in %s", p->tag, pass, ps->pass);
+            rs_error("bench: fetch probe %s rewrote pass %s, the real gather is in %s", p->tag, pass,
+                     ps->pass);
             rc = RS_ERR;
         }
         if (rc == RS_OK && !i)
@@ -1175,7 +1179,8 @@ static void probe_report(bench_ctx *b, const probe_set *ps, const char *backend,
     cJSON *e = cJSON_AddObjectToObject(bj, backend);
     cJSON *rows = cJSON_AddArrayToObject(e, "probes");
     for (int i = 0; i < N_PROBES; i++) {
-        rs_buf_printf(&b->md, "| %s | %s | %.2f | %.0f |\n", backend, fetch_probes[i].label, ms[i], ps->bytes[i]);
+        rs_buf_printf(&b->md, "| %s | %s | %.2f | %.0f |\n", backend, fetch_probes[i].label, ms[i],
+                      ps->bytes[i]);
         cJSON *r = cJSON_CreateObject();
         cJSON_AddStringToObject(r, "probe", fetch_probes[i].tag);
         cJSON_AddNumberToObject(r, "ms", ms[i]);
@@ -1186,8 +1191,8 @@ static void probe_report(bench_ctx *b, const probe_set *ps, const char *backend,
     cJSON_AddNumberToObject(e, "maths_ms", maths);
     cJSON_AddNumberToObject(e, "fetch_ms", fetch);
     cJSON_AddNumberToObject(e, "rest_ms", rest);
-    rs_buf_printf(&b->md, "| %s split | maths %.2f ms, RSM fetch %.2f ms, rest %.2f ms (of %.2f) | | |\n", backend,
-                  maths, fetch, rest, ms[0]);
+    rs_buf_printf(&b->md, "| %s split | maths %.2f ms, RSM fetch %.2f ms, rest %.2f ms (of %.2f) | | |\n",
+                  backend, maths, fetch, rest, ms[0]);
 }
 
 static void bench_fetch_probes(bench_ctx *b, const char *cornell, int sz, int rounds)
@@ -1198,11 +1203,12 @@ static void bench_fetch_probes(bench_ctx *b, const char *cornell, int sz, int ro
         probe_free(&ps);
         return;
     }
-    rs_buf_printf(&b->md,
-                  "## Fetch and maths in the %s pass (%dx%d, Cornell box; the RSM gather loop body "
-                  "rewritten; %d alternating rounds, medians)\n\n"
-                  "| backend | gather loop body | %s ms | RSM bytes fetched per pixel |\n|---|---|---:|---:|\n",
-                  ps.pass, sz, sz, rounds, ps.pass);
+    rs_buf_printf(
+        &b->md,
+        "## Fetch and maths in the %s pass (%dx%d, Cornell box; the RSM gather loop body "
+        "rewritten; %d alternating rounds, medians)\n\n"
+        "| backend | gather loop body | %s ms | RSM bytes fetched per pixel |\n|---|---|---:|---:|\n",
+        ps.pass, sz, sz, rounds, ps.pass);
     cJSON *fj = cJSON_AddObjectToObject(b->root, "fetch_probes");
     cJSON_AddStringToObject(fj, "pass", ps.pass);
     cJSON_AddStringToObject(fj, "scene", "cornell-box");
@@ -1215,8 +1221,9 @@ static void bench_fetch_probes(bench_ctx *b, const char *cornell, int sz, int ro
         if (!b->failed)
             probe_report(b, &ps, backends[be], ms, bj);
     }
-    rs_buf_puts(&b->md, "\nRSM bytes per pixel: rsm.samples x the texel bytes of the attachments the loop body "
-                        "fetches (manifest formats), every sample inside the RSM.\n\n");
+    rs_buf_puts(&b->md,
+                "\nRSM bytes per pixel: rsm.samples x the texel bytes of the attachments the loop body "
+                "fetches (manifest formats), every sample inside the RSM.\n\n");
     probe_free(&ps);
 }
 
