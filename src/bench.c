@@ -1104,7 +1104,9 @@ static int probe_pass(bench_ctx *b, const char *sh, const fetch_probe *p, const 
         snprintf(pass, 32, "%s", m.passes[found].name);
         *bytes = atof(samples) * probe_fetch_bytes(&m, &m.passes[found], body);
     } else {
-        rs_error("bench: fetch probe %s: no pass of %s has the rewritten gather loop", p->tag, sh);
+        rs_error("bench: fetch probe %s: no pass of %s has the %s (gather_body in src/bench.c): the "
+                 "templates changed; update the probes",
+                 p->tag, sh, p->body ? "rewritten gather loop" : "RSM gather loop body the probes rewrite");
         b->failed = 1;
     }
     rt_manifest_free(&m);

@@ -46,7 +46,7 @@ check "fetch_probes: times > 0, bytes per pixel from the manifest" python3 - "$T
 import json, sys
 m = json.load(open(sys.argv[1]))
 fp = json.load(open(sys.argv[2]))["fetch_probes"]
-gather = [p for p in m["passes"] if "RSM_POINTS" in p["placeholders"].split()]
+gather = [p for p in m["passes"] if "RSM_POINTS" in p["placeholders"]]
 assert len(gather) == 1 and fp["pass"] == gather[0]["name"], (fp, gather)
 assert fp["size"] == 64 and fp["rounds"] == 1, fp
 fmt = {(p["name"], o["name"]): o["format"] for p in m["passes"] for o in p["outputs"]}
@@ -97,7 +97,7 @@ bench_fails "bench with gen failing" \
 mkdir -p "$T/edited-templates" && cp templates/* "$T/edited-templates/"
 sed -i 's/max(dot(r, r), dmin2)/max(dot(r, r), dmin2 * 1.0)/' "$T/edited-templates/lighting.frag"
 check_err "bench with a changed gather loop: exit 2, one line" \
-    "bench: fetch probe fetch_only: the RSM gather loop body .* occurs 0 times in the templates of .*edited-templates" \
+    "bench: fetch probe real: no pass of .*/gen-seed has the RSM gather loop body the probes rewrite .*: the templates changed" \
     env RSMC_TEMPLATES="$T/edited-templates" "$RSMC" bench --quick -o "$T/be"
 check "bench with a changed gather loop: no output folder" test ! -e "$T/be"
 check_exit "bench rejects unknown flags" 2 "$RSMC" bench --bogus
