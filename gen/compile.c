@@ -330,6 +330,10 @@ char *gen_subst_value(const char *name, const gen_pass_info *pi, gen_target targ
         return v->ssao_scale == 0.5f    ? rs_strdup("const int SSAO_DIV = 2; // ssao.scale 0.5")
                : v->ssao_scale == 0.25f ? rs_strdup("const int SSAO_DIV = 4; // ssao.scale 0.25")
                                         : rs_strdup("const int SSAO_DIV = 1; // ssao.scale 1");
+    if (!strcmp(name, "RSM_DIV")) /* structural too: the indirect pass size, and lighting's path */
+        return v->rsm_scale == 0.5f    ? rs_strdup("const int RSM_DIV = 2; // rsm.scale 0.5")
+               : v->rsm_scale == 0.25f ? rs_strdup("const int RSM_DIV = 4; // rsm.scale 0.25")
+                                       : rs_strdup("const int RSM_DIV = 1; // rsm.scale 1");
     return NULL;
 }
 

@@ -266,6 +266,81 @@ void rs_ref_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_va
         out[c] = (R * R) * sum[c];
 }
 
+void rs_ref_coarse_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
+                            const rs_bake *b, int x, int y, int div, float out[4])
+{
+    out[0] = out[1] = out[2] = out[3] = 0.0f;
+    const long i = (long)(y * div) * in->w + x * div; /* the lower-left texel of its block */
+    const float *lp = in->g_lightpos + i * 4;
+    if (div == 1 || in->g_depth[i] == 1.0f || lp[3] <= 0.5f || !v->rsm_enabled)
+        return;
+    float n[3] = {in->g_normal[i * 4], in->g_normal[i * 4 + 1], in->g_normal[i * 4 + 2]};
+    normalize3(n);
+    rs_ref_indirect(in, f, v, b, in->g_position + i * 4, n, lp, out);
+    out[3] = 1.0f;
+}
+
+/* lighting.frag's thresholds (its comment says why these) */
+#define UP_NORMAL_MIN 0.9f
+#define UP_PLANE 0.02f
+#define UP_MIN_WEIGHT 0.3f
+
+/* Whether coarse sample (cx, cy) counts for the pixel at X with normal N:
+ * gathered, same orientation, on the pixel's tangent plane. */
+static int coarse_similar(const rs_ref_inputs *in, const rs_frame_ubo *f, int cx, int cy, const float X[3],
+                          const float n[3])
+{
+    if (in->e_ind[((long)cy * in->e_w + cx) * 4 + 3] < 0.5f)
+        return 0;
+    const long q = (long)(cy * in->e_div) * in->w + cx * in->e_div;
+    float nq[3] = {in->g_normal[q * 4], in->g_normal[q * 4 + 1], in->g_normal[q * 4 + 2]};
+    normalize3(nq);
+    const float *xq = in->g_position + q * 4;
+    const float d[3] = {xq[0] - X[0], xq[1] - X[1], xq[2] - X[2]};
+    return dot3(n, nq) >= UP_NORMAL_MIN && fabsf(dot3(n, d)) <= UP_PLANE * f->rsm_params[0];
+}
+
+/* Bilinear weights over the 2x2 coarse samples around (x, y), similar ones
+ * only: acc rgb = sum w * E, acc[3] = sum w. */
+static void coarse_upsample(const rs_ref_inputs *in, const rs_frame_ubo *f, int x, int y, const float X[3],
+                            const float n[3], float acc[4])
+{
+    const int D = in->e_div, cx0 = x / D, cy0 = y / D;
+    const float fx = (float)(x - cx0 * D) / (float)D, fy = (float)(y - cy0 * D) / (float)D;
+    acc[0] = acc[1] = acc[2] = acc[3] = 0.0f;
+    for (int j = 0; j < 2; j++)
+        for (int i = 0; i < 2; i++) {
+            const int cx = cx0 + i, cy = cy0 + j;
+            const float wb = (i == 0 ? 1.0f - fx : fx) * (j == 0 ? 1.0f - fy : fy);
+            if (wb == 0.0f || cx >= in->e_w || cy >= in->e_h || !coarse_similar(in, f, cx, cy, X, n))
+                continue;
+            const float *e = in->e_ind + ((long)cy * in->e_w + cx) * 4;
+            for (int c = 0; c < 3; c++)
+                acc[c] += wb * e[c];
+            acc[3] += wb;
+        }
+}
+
+void rs_ref_lighting_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
+                              const rs_bake *b, int x, int y, const float X[3], const float n[3],
+                              const float uv[2], float out[3], float *regathered)
+{
+    *regathered = 0.0f;
+    if (!in->e_ind || in->e_div == 1 || !v->rsm_enabled) {
+        rs_ref_indirect(in, f, v, b, X, n, uv, out);
+        return;
+    }
+    float acc[4];
+    coarse_upsample(in, f, x, y, X, n, acc);
+    if (acc[3] < UP_MIN_WEIGHT) {
+        *regathered = 1.0f;
+        rs_ref_indirect(in, f, v, b, X, n, uv, out);
+        return;
+    }
+    for (int c = 0; c < 3; c++)
+        out[c] = acc[c] / acc[3];
+}
+
 void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
                            const rs_bake *b, int x, int y, float out[4])
 {
@@ -297,8 +372,9 @@ void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const
 
     float S = 1.0f, E_ind[3] = {0, 0, 0};
     if (lp[3] > 0.5f) {
+        float regathered;
         S = rs_ref_shadow(in, f, v, b, lp, n);
-        rs_ref_indirect(in, f, v, b, X, n, lp, E_ind);
+        rs_ref_lighting_indirect(in, f, v, b, x, y, X, n, lp, E_ind, &regathered);
     }
     const float amb = v->lighting_ambient * f->rsm_params[3];
     for (int c = 0; c < 3; c++) {
@@ -362,19 +438,41 @@ static void lighting_px(const ref_ctx *c, int div, int x, int y, float *out)
     rs_ref_lighting_pixel(&c->in, &c->f, c->v, c->b, x, y, out);
 }
 
-/* lighting.indirect: E_ind where the gather ran (a = 1), 0 elsewhere, as
- * lighting.frag writes it. */
-static void indirect_px(const ref_ctx *c, int div, int x, int y, float *out)
+/* lighting's E_ind at (x, y) (a = 1 where the gather ran, 0 elsewhere, as
+ * lighting.frag writes it) and whether it was gathered again there. */
+static void lighting_e_ind(const ref_ctx *c, int x, int y, float out[4], float *regathered)
 {
     const long i = (long)y * c->in.w + x;
     out[0] = out[1] = out[2] = out[3] = 0.0f;
+    *regathered = 0.0f;
     const float *lp = c->in.g_lightpos + i * 4;
     if (c->in.g_depth[i] == 1.0f || lp[3] <= 0.5f)
         return;
     float n[3] = {c->in.g_normal[i * 4], c->in.g_normal[i * 4 + 1], c->in.g_normal[i * 4 + 2]};
     normalize3(n);
-    rs_ref_indirect(&c->in, &c->f, c->v, c->b, c->in.g_position + i * 4, n, lp, out);
+    rs_ref_lighting_indirect(&c->in, &c->f, c->v, c->b, x, y, c->in.g_position + i * 4, n, lp, out,
+                             regathered);
     out[3] = 1.0f;
+}
+
+static void indirect_px(const ref_ctx *c, int div, int x, int y, float *out)
+{
+    float regathered;
+    (void)div;
+    lighting_e_ind(c, x, y, out, &regathered);
+}
+
+static void regather_px(const ref_ctx *c, int div, int x, int y, float *out)
+{
+    float e[4];
+    (void)div;
+    lighting_e_ind(c, x, y, e, out);
+}
+
+/* the indirect pass: the coarse E_ind */
+static void coarse_px(const ref_ctx *c, int div, int x, int y, float *out)
+{
+    rs_ref_coarse_indirect(&c->in, &c->f, c->v, c->b, x, y, div, out);
 }
 
 /* SSAO needs its baked kernel and noise: a manifest without them cannot be
@@ -409,16 +507,25 @@ typedef struct ref_impl {
 } ref_impl;
 
 static const ref_impl ref_impls[] = {
+    {"indirect", "e_ind", 4,
+     (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "rsm_position", "rsm_normal",
+                           "rsm_flux", NULL},
+     coarse_px, NULL},
     {"ssao", "ao", 1, (const char *const[]){"g_position", "g_normal", "g_depth", NULL}, ssao_px, ssao_check},
     {"blur", "ao", 1, (const char *const[]){"ssao_ao", "g_depth", NULL}, blur_px, NULL, 1, {0.002, 0.0}},
     {"lighting", "color", 4,
      (const char *const[]){"g_position", "g_normal", "g_albedo", "g_lightpos", "g_emissive", "g_depth",
-                           "rsm_position", "rsm_normal", "rsm_flux", "rsm_depth", "blur_ao", NULL},
+                           "rsm_position", "rsm_normal", "rsm_flux", "rsm_depth", "blur_ao", "?coarse_e_ind",
+                           NULL},
      lighting_px, NULL},
     {"lighting", "indirect", 4,
      (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "rsm_position", "rsm_normal",
-                           "rsm_flux", NULL},
+                           "rsm_flux", "?coarse_e_ind", NULL},
      indirect_px, NULL, 0, {0, 0}, 1},
+    {"lighting", "regather", 1,
+     (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "rsm_position", "rsm_normal",
+                           "rsm_flux", "?coarse_e_ind", NULL},
+     regather_px, NULL, 0, {0, 0}, 1},
 };
 enum { N_IMPLS = (int)RS_COUNT(ref_impls) };
 
@@ -444,6 +551,7 @@ static const ref_sampler ref_samplers[] = {
     {"rsm_depth", 1, IN_FIELD(r_depth)},
     {"ssao_ao", 1, IN_FIELD(ssao)},
     {"blur_ao", 1, IN_FIELD(ao)},
+    {"coarse_e_ind", 4, IN_FIELD(e_ind)},
 };
 enum { N_SAMPLERS = (int)RS_COUNT(ref_samplers), N_SIZE_KINDS = RT_SIZE_SCREEN_QUARTER + 1 };
 
@@ -457,6 +565,7 @@ static const ref_impl *impl_named(const char *pass)
 
 static int sampler_index(const char *name)
 {
+    name += name[0] == '?';
     for (int i = 0; i < N_SAMPLERS; i++)
         if (!strcmp(ref_samplers[i].name, name))
             return i;
@@ -694,6 +803,10 @@ static int bind_sampler(ref_state *s, int p, const char *name)
 {
     const rt_pass_desc *pd = &s->m.passes[p];
     const int k = sampler_index(name);
+    /* "?NAME": read when the manifest has it (coarse_e_ind: older manifests
+     * have no indirect pass, and lighting gathers everywhere there) */
+    const int optional = name[0] == '?';
+    name += optional;
     assert(k >= 0); /* every sampler of ref_impls is in ref_samplers */
     for (int i = 0; i < pd->n_inputs; i++) {
         const rt_input_desc *in = &pd->inputs[i];
@@ -710,6 +823,8 @@ static int bind_sampler(ref_state *s, int p, const char *name)
         s->need[in->pass] |= 1u << in->attachment;
         return RS_OK;
     }
+    if (optional)
+        return RS_OK;
     rs_error("%s/manifest.json: pass '%s': no input %s, which its CPU reference reads", s->shaders, pd->name,
              name);
     return RS_ERR;
@@ -882,6 +997,12 @@ static void ctx_init(const ref_state *s, ref_ctx *c)
             c->ao_w = s->size_w[sk];
             c->ao_h = s->size_h[sk];
             c->ao_div = rt_size_divisor(sk);
+        }
+        if (ref_samplers[k].field == IN_FIELD(e_ind)) {
+            const rt_size_kind sk = s->m.passes[p].size;
+            c->in.e_w = s->size_w[sk];
+            c->in.e_h = s->size_h[sk];
+            c->in.e_div = rt_size_divisor(sk);
         }
     }
     rs_ref_frame_fill(&s->sc, c->v, c->in.w, c->in.h, &c->f);

@@ -29,6 +29,11 @@ typedef struct rs_ref_inputs {
     /* ao inputs */
     const float *ssao; /* the ssao pass output (input of blur) */
     const float *ao;   /* the blur pass output (input of lighting) */
+    /* the coarse E_ind of the indirect pass (rgba, a = 1 where gathered),
+     * e_w x e_h = the screen / e_div; NULL (a manifest without the pass):
+     * lighting gathers at every pixel */
+    const float *e_ind;
+    int e_w, e_h, e_div;
 } rs_ref_inputs;
 
 /* The Frame uniforms exactly as the runtime computes them for scene S at
@@ -58,6 +63,19 @@ float rs_ref_shadow(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_var
  * position X with unit normal N, light uv UV. Zero when rsm.enabled is false. */
 void rs_ref_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
                      const float x[3], const float n[3], const float uv[2], float out[3]);
+/* Coarse E_ind of pixel (x, y) of the indirect pass at 1/DIV of the screen
+ * (templates/indirect.frag): rgb E_ind, a = 1 where gathered; all 0 at DIV 1
+ * (lighting gathers itself there). */
+void rs_ref_coarse_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
+                            const rs_bake *b, int x, int y, int div, float out[4]);
+/* E_ind the lighting pass uses at screen pixel (x, y) with position X, unit
+ * normal N, light uv UV: the full-resolution gather when there is no coarse
+ * E_ind or e_div is 1, else interpolated from it, or gathered again (then
+ * *REGATHERED = 1) where too few coarse samples are similar (lighting.frag,
+ * rsm_upsample). */
+void rs_ref_lighting_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
+                              const rs_bake *b, int x, int y, const float X[3], const float n[3],
+                              const float uv[2], float out[3], float *regathered);
 /* Final colour of pixel (x, y) (SPEC §3 lighting, DESIGN ambient term), a = 1. */
 void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v,
                            const rs_bake *b, int x, int y, float out[4]);

@@ -25,6 +25,7 @@
  *   rsm.points              path   ""
  *   rsm.radius              float  0.09     (0, 1]        uv units
  *   rsm.samples             int    151      1..1024
+ *   rsm.scale               float  1.0      0.25|0.5|1    indirect term resolution / screen
  *   rsm.seed                seed   1        0..4294967295
  *   rsm.size                int    1024     16..8192
  *   rsm.weighting           enum   paper    paper|uniform
@@ -102,6 +103,7 @@ static const param params[] = {
     {"rsm.points", T_PATH, OFF(rsm_points), 0, 0, 0, 0, 0, NULL},
     {"rsm.radius", T_FLOAT, OFF(rsm_radius), 0.09, 0, 1, 1, 0, NULL},
     {"rsm.samples", T_INT, OFF(rsm_samples), 151, 1, 1024, 0, 0, NULL},
+    {"rsm.scale", T_FLOAT, OFF(rsm_scale), 1.0, 0.25, 1, 0, 0, NULL, 1},
     {"rsm.seed", T_SEED, OFF(rsm_seed), 1, 0, SEED_MAX, 0, 0, NULL},
     {"rsm.size", T_INT, OFF(rsm_size), 1024, 16, 8192, 0, 0, NULL},
     {"rsm.weighting", T_ENUM, OFF(rsm_weighting), RS_WEIGHT_PAPER, 0, 0, 0, 0, weighting_names},
@@ -130,6 +132,7 @@ static const char *const preset_seed[] = {
     "rsm.min_distance=0.1",
     "rsm.size=1024",
     "rsm.seed=1",
+    "rsm.scale=1",
     "pcss.mode=pcss",
     "pcss.samples=33",
     "pcss.blocker_samples=33",
@@ -146,6 +149,15 @@ static const char *const preset_seed[] = {
     "ssao.seed=3",
     "blur.size=4",
     "lighting.ambient=0.3",
+    NULL,
+};
+
+/* The "fast" preset (SPEC §4): the seed preset's sample counts, with the
+ * indirect term and SSAO at half resolution (docs/PERF.md, "Indirect light
+ * at reduced resolution", has the measured quality and frame time). */
+static const char *const preset_fast[] = {
+    "rsm.scale=0.5",
+    "ssao.scale=0.5",
     NULL,
 };
 
@@ -181,10 +193,11 @@ static void put_int(rs_variant *v, const param *p, int x)
 }
 
 /* Text of the allowed values, e.g. "1..1024", "(0, 1]", "paper|uniform". */
-/* ssao.scale takes one of a few values, not a range. */
+/* The pass-size keys (ssao.scale, rsm.scale) take one of a few values, not
+ * a range: the pass table's size rules allow only those. */
 static int is_choice_param(const param *p)
 {
-    return strcmp(p->key, "ssao.scale") == 0;
+    return strcmp(p->key, "ssao.scale") == 0 || strcmp(p->key, "rsm.scale") == 0;
 }
 
 static void range_text(const param *p, char *buf, size_t cap)
@@ -410,16 +423,26 @@ void rs_variant_defaults(rs_variant *v)
         put_default(v, &params[i]);
 }
 
-int rs_variant_preset(rs_variant *v, const char *name)
+static int apply_preset(rs_variant *v, const char *const *kv)
 {
-    if (!name || strcmp(name, "seed") != 0) {
-        rs_error("--preset: unknown preset '%s', want seed", name ? name : "");
-        return RS_ERR;
-    }
-    for (int i = 0; preset_seed[i]; i++)
-        if (rs_variant_set_kv(v, preset_seed[i], "--preset") != RS_OK)
+    for (int i = 0; kv[i]; i++)
+        if (rs_variant_set_kv(v, kv[i], "--preset") != RS_OK)
             return RS_ERR; /* table bug; message already printed */
     return RS_OK;
+}
+
+/* seed sets SPEC §4's table; fast is seed plus its reduced resolutions, so
+ * that the two differ in those keys only. */
+int rs_variant_preset(rs_variant *v, const char *name)
+{
+    const int fast = name && strcmp(name, "fast") == 0;
+    if (!name || (!fast && strcmp(name, "seed") != 0)) {
+        rs_error("--preset: unknown preset '%s', want seed|fast", name ? name : "");
+        return RS_ERR;
+    }
+    if (apply_preset(v, preset_seed) != RS_OK)
+        return RS_ERR;
+    return fast ? apply_preset(v, preset_fast) : RS_OK;
 }
 
 int rs_variant_set(rs_variant *v, const char *key, const char *value, const char *origin)

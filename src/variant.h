@@ -35,6 +35,8 @@ typedef struct rs_variant {
     /* rsm.* */
     int rsm_enabled;              /* rsm.enabled, bool, true */
     int rsm_samples;              /* rsm.samples, 151 */
+    float rsm_scale;              /* rsm.scale, 1.0: the indirect pass at ceil(w*scale) x ceil(h*scale),
+                                     interpolated by lighting; 0.25, 0.5 or 1 (JSON: missing = 1) */
     float rsm_radius;             /* rsm.radius, 0.09 (uv units), (0, 1] */
     float rsm_intensity;          /* rsm.intensity, 1.0, [0, 1000] */
     rs_weighting rsm_weighting;   /* rsm.weighting, paper */
@@ -73,7 +75,7 @@ typedef struct rs_variant {
 } rs_variant;
 
 void rs_variant_defaults(rs_variant *v);
-/* Applies a named preset ("seed"). Unknown name: error, RS_ERR. */
+/* Applies a named preset ("seed", "fast"). Unknown name: error, RS_ERR. */
 int rs_variant_preset(rs_variant *v, const char *name);
 /* Parses PATH (INI, sections rsm/pcss/ssao/blur/lighting, or dotted keys in
  * no section) and applies every key. Errors name PATH:LINE. */

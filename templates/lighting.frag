@@ -20,33 +20,63 @@
 @RSM_WEIGHTS@
 @PCSS_POINTS@
 @BLOCKER_POINTS@
+@RSM_DIV@
 
 @INPUTS@
 
 @OUTPUTS@
 
+#include "rsm_gather.glsl"
+
 #if RSM_ENABLED
-// E_ind at world position x with normal n, light-space uv s.
-vec3 rsm_gather(vec2 s, vec3 x, vec3 n)
+// Upsampling the coarse E_ind (rsm.scale < 1). A coarse sample counts for the
+// pixel when its surface is the pixel's: normals within ~26 degrees (a
+// corner or a crease changes E_ind abruptly) and its G-buffer point within
+// RSM_UP_PLANE * R of the pixel's tangent plane (a depth edge: another
+// object). Where the similar samples' bilinear weights sum to less than
+// RSM_UP_MIN_WEIGHT the pixel is mostly nearer dissimilar samples (edges,
+// geometry smaller than a coarse texel) and gathers again at full resolution.
+const float RSM_UP_NORMAL_MIN = 0.9;
+const float RSM_UP_PLANE = 0.02;
+const float RSM_UP_MIN_WEIGHT = 0.3;
+
+// rgb = sum of weight * E_ind over the 2x2 coarse samples around pixel px,
+// a = sum of the weights. Coarse sample c lies on the G-buffer texel
+// RSM_DIV * c (indirect.frag), so the bilinear weights are in those units.
+vec4 rsm_upsample(ivec2 px, vec3 x, vec3 n)
 {
-    float R = frame.rsm_params.x;
-    float dmin = RSM_MIN_DISTANCE * R;
-    float dmin2 = dmin * dmin;
-    ivec2 size = ivec2(frame.screen.z);
-    vec3 sum = vec3(0.0);
-    for (int i = 0; i < RSM_SAMPLES; ++i) {
-        vec2 si = s + RSM_RADIUS * RSM_POINTS[i];
-        if (!uv_inside(si))
-            continue;
-        ivec2 t = texel_of(si, size);
-        vec3 xi = texelFetch(rsm_position, t, 0).xyz;
-        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;
-        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;
-        vec3 r = x - xi;
-        float d2 = max(dot(r, r), dmin2);
-        sum += RSM_WEIGHTS[i] * phi * max(0.0, dot(ni, r)) * max(0.0, dot(n, -r)) / (d2 * d2);
+    float plane_max = RSM_UP_PLANE * frame.rsm_params.x;
+    ivec2 csize = textureSize(coarse_e_ind, 0);
+    ivec2 c0 = px / RSM_DIV;
+    vec2 f = vec2(px - c0 * RSM_DIV) / float(RSM_DIV);
+    vec4 acc = vec4(0.0);
+    for (int j = 0; j < 2; ++j) {
+        for (int i = 0; i < 2; ++i) {
+            ivec2 c = c0 + ivec2(i, j);
+            float wb = (i == 0 ? 1.0 - f.x : f.x) * (j == 0 ? 1.0 - f.y : f.y);
+            if (wb == 0.0 || c.x >= csize.x || c.y >= csize.y)
+                continue;
+            vec4 e = texelFetch(coarse_e_ind, c, 0);
+            if (e.a < 0.5)
+                continue;
+            ivec2 q = c * RSM_DIV;
+            vec3 nq = normalize(texelFetch(g_normal, q, 0).xyz);
+            vec3 xq = texelFetch(g_position, q, 0).xyz;
+            if (dot(n, nq) < RSM_UP_NORMAL_MIN || abs(dot(n, xq - x)) > plane_max)
+                continue;
+            acc += wb * vec4(e.rgb, 1.0);
+        }
     }
-    return (R * R) * sum;
+    return acc;
+}
+
+// E_ind of a pixel at rsm.scale < 1: interpolated, or gathered again
+// (regathered = 1) where too few coarse samples are similar.
+vec3 rsm_indirect(ivec2 px, vec2 s, vec3 x, vec3 n, out float regathered)
+{
+    vec4 up = rsm_upsample(px, x, n);
+    regathered = up.a < RSM_UP_MIN_WEIGHT ? 1.0 : 0.0;
+    return up.a < RSM_UP_MIN_WEIGHT ? rsm_gather(s, x, n) : up.rgb / up.a;
 }
 #endif
 
@@ -117,6 +147,7 @@ void main()
     if (texelFetch(g_depth, px, 0).r == 1.0) {
         out_color = vec4(frame.background.rgb, 1.0);
         out_indirect = vec4(0.0);
+        out_regather = 0.0;
         return;
     }
     vec3 x = texelFetch(g_position, px, 0).xyz;
@@ -138,11 +169,14 @@ void main()
 
     float S = 1.0;
     vec3 E_ind = vec3(0.0);
+    float regathered = 0.0;
     if (lp.w > 0.5) {
         S = shadow(lp.xyz, n, L);
 #if RSM_ENABLED
+        // RSM_DIV is baked in every mode: at rsm.scale 1 this is the
+        // full-resolution gather alone, as before the coarse pass existed
         if (RSM_ON)
-            E_ind = rsm_gather(lp.xy, x, n);
+            E_ind = RSM_DIV == 1 ? rsm_gather(lp.xy, x, n) : rsm_indirect(px, lp.xy, x, n, regathered);
 #endif
     }
     vec3 direct = S * (albedo * E_L * max(ndl, 0.0) + ks * E_L * spec);
@@ -151,4 +185,5 @@ void main()
     out_color = vec4(ambient + direct + indirect + em.rgb, 1.0);
     // E_ind as an attachment so that ref and truth can score the gather alone
     out_indirect = vec4(E_ind, lp.w > 0.5 ? 1.0 : 0.0);
+    out_regather = regathered;
 }

@@ -134,10 +134,13 @@ static void check_manifest(const char *dir, const rs_variant *v, const gen_optio
     assert_int_equal(m.passes[issao].outputs[0].format, RT_FMT_R16F);
     assert_true(m.passes[issao].outputs[0].clear[0] == 1.0f);
     assert_int_equal(li->outputs[0].format, RT_FMT_RGBA16F);
-    assert_int_equal(li->n_inputs, 11);
+    assert_int_equal(li->n_inputs, 12);
     assert_int_equal(li->inputs[0].binding, 4);
     assert_int_equal(li->inputs[10].binding, 14);
     assert_int_equal(li->inputs[10].pass, iblur);
+    /* the coarse E_ind comes last (binding 15), from the indirect pass */
+    assert_int_equal(li->inputs[11].binding, 15);
+    assert_int_equal(li->inputs[11].pass, rt_manifest_pass(&m, "indirect"));
     assert_int_equal(li->inputs[9].pass, irsm);
     assert_int_equal(li->inputs[9].attachment, 3);
     assert_string_equal(li->inputs[6].sampler, "rsm_position");

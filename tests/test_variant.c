@@ -162,6 +162,7 @@ static void test_keys_sorted_and_complete(void **state)
                                        "ssao.noise",
                                        "ssao.seed",
                                        "ssao.scale",
+                                       "rsm.scale",
                                        "blur.size",
                                        "lighting.ambient",
                                        "attachments.position",
@@ -194,9 +195,18 @@ static void test_preset_seed(void **state)
     assert_string_equal(a, b);
     free(a);
     free(b);
+    /* fast is seed with the indirect term and SSAO at half resolution */
+    assert_int_equal(rs_variant_preset(&v, "fast"), RS_OK);
+    assert_true(v.rsm_scale == 0.5f && v.ssao_scale == 0.5f);
+    v.rsm_scale = v.ssao_scale = 1.0f;
+    a = rs_variant_canonical(&v);
+    b = rs_variant_canonical(&d);
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
     capture_begin();
-    int rc = rs_variant_preset(&v, "fast");
-    expect_error(rc, capture_end(), "unknown preset 'fast'");
+    int rc = rs_variant_preset(&v, "turbo");
+    expect_error(rc, capture_end(), "unknown preset 'turbo', want seed|fast");
 }
 
 static void test_set_values(void **state)
@@ -521,7 +531,7 @@ static void test_canonical(void **state)
     int lines = 0;
     for (const char *c = a; *c; c++)
         lines += *c == '\n';
-    assert_int_equal(lines, 31);
+    assert_int_equal(lines, 32);
     assert_int_equal(rs_variant_set_kv(&v, "rsm.samples=150", NULL), RS_OK);
     char *c = rs_variant_canonical(&v);
     assert_string_not_equal(a, c);

@@ -28,7 +28,7 @@ import json,re,sys; m=json.load(open('$O/manifest.json'))
 table=re.findall(r'^\[(\w+)\]', open('$ROOT/templates/passes.ini').read(), re.M)
 assert [p['name'] for p in m['passes']]==table, table
 assert m['sets']['rsm']['count']==151 and len(m['sets']['rsm']['points'])==302
-assert m['passes'][4]['inputs'][10]=={'binding':14,'pass':'blur','attachment':'ao','sampler':'blur_ao'}
+assert m['passes'][5]['inputs'][10]=={'binding':14,'pass':'blur','attachment':'ao','sampler':'blur_ao'}
 assert m['passes'][1]['outputs'][4]['name']=='emissive'
 "
 

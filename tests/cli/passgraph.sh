@@ -24,7 +24,7 @@ check "manifest lists tonemap last, reading lighting.color" python3 - "$T/sh/man
 import json, sys
 m = json.load(open(sys.argv[1]))
 names = [p["name"] for p in m["passes"]]
-assert names == ["rsm", "gbuffer", "ssao", "blur", "lighting", "tonemap"], names
+assert names == ["rsm", "gbuffer", "ssao", "blur", "indirect", "lighting", "tonemap"], names
 t = m["passes"][-1]
 assert t["outputs"] == [{"name": "display", "format": "rgba8", "clear": [0, 0, 0, 0]}], t["outputs"]
 assert [(i["pass"], i["attachment"], i["sampler"]) for i in t["inputs"]] == [("lighting", "color", "l_color")]
@@ -82,7 +82,7 @@ check_exit "diff gl vs vk exits 0 (within tolerances)" 0 "$RSMC" diff "$T/run-gl
 check "diff compared tonemap.display (text, diff.json, report)" bash -c "
     grep -q 'tonemap' '$T/out' && grep -q '\"tonemap\"' '$T/diff/diff.json' &&
     grep -q 'display' '$T/diff/diff.json' && grep -q 'tonemap' '$T/diff/report.html'"
-check "diff summary counts the 15 attachments" grep -qE '^diff: 15 attachments, 15 within tolerance, 0 over$' <(tail -1 "$T/out")
+check "diff summary counts the 17 attachments" grep -qE '^diff: 17 attachments, 17 within tolerance, 0 over$' <(tail -1 "$T/out")
 check_exit "diff gl vs gl-spirv exits 0" 0 "$RSMC" diff "$T/run-gl" "$T/run-gl-spirv"
 check "overview has six panels" python3 -c "
 import struct; d=open('$T/run-gl/overview.png','rb').read(); w=struct.unpack('>I', d[16:20])[0]
