@@ -1080,13 +1080,14 @@ static double probe_fetch_bytes(const rt_manifest *m, const rt_pass_desc *p, con
     return sum;
 }
 
-/* The pass of the manifest in SH whose fragment shader holds the probe
- * marker of P (the pass the rewrite reached, by what it holds, not by name)
- * into PASS; its RSM bytes fetched per pixel (rsm.samples x the bytes of
- * every input BODY fetches) into *BYTES. RS_ERR with the bench failed when
- * no pass has the marker. */
-static int probe_pass(bench_ctx *b, const char *sh, const fetch_probe *p, const char *body, char pass[32],
-                      double *bytes)
+/* The passes of the manifest in SH whose fragment shaders hold the probe
+ * marker of P (those the rewrite reached, by what they hold, not by name:
+ * with the gather in an included file every pass that includes it) into
+ * PASSES, joined by '+'; the RSM bytes fetched per pixel (rsm.samples x the
+ * bytes of every input BODY fetches, the first such pass) into *BYTES.
+ * RS_ERR with the bench failed when no pass has the marker. */
+static int probe_pass(bench_ctx *b, const char *sh, const fetch_probe *p, const char *body, char *passes,
+                      size_t cap, double *bytes)
 {
     rt_manifest m;
     if (rt_manifest_load(sh, &m) != RS_OK) {
@@ -1097,11 +1098,16 @@ static int probe_pass(bench_ctx *b, const char *sh, const fetch_probe *p, const 
     snprintf(mark, sizeof mark, PROBE_MARK "%s\n", p->tag);
     rs_variant_value_text(&m.params, "rsm.samples", samples, sizeof samples);
     int found = -1;
-    for (int i = 0; i < m.n_passes && found < 0; i++)
-        if (m.passes[i].frag.glsl && strstr(m.passes[i].frag.glsl, p->body ? mark : gather_body))
-            found = i;
+    size_t len = 0;
+    passes[0] = '\0';
+    for (int i = 0; i < m.n_passes; i++)
+        if (m.passes[i].frag.glsl && strstr(m.passes[i].frag.glsl, p->body ? mark : gather_body)) {
+            if (found < 0)
+                found = i;
+            len += (size_t)snprintf(passes + len, len < cap ? cap - len : 0, "%s%s", len ? "+" : "",
+                                    m.passes[i].name);
+        }
     if (found >= 0) {
-        snprintf(pass, 32, "%s", m.passes[found].name);
         *bytes = atof(samples) * probe_fetch_bytes(&m, &m.passes[found], body);
     } else {
         rs_error("bench: fetch probe %s: no pass of %s has the %s (gather_body in src/bench.c): the "
@@ -1113,9 +1119,21 @@ static int probe_pass(bench_ctx *b, const char *sh, const fetch_probe *p, const 
     return found >= 0 ? RS_OK : RS_ERR;
 }
 
+/* The summed time in RUN of the '+'-joined PASSES. */
+static double passes_ms(const cJSON *run, const char *passes)
+{
+    char buf[128], *w[8];
+    snprintf(buf, sizeof buf, "%s", passes);
+    int n = rs_split_words(buf, "+", w, 8);
+    double t = 0;
+    for (int i = 0; i < n && i < 8; i++)
+        t += pass_ms(run, w[i]);
+    return t;
+}
+
 typedef struct probe_set {
     char *sh[N_PROBES]; /* the variants; [0] is b->seed (not owned) */
-    char pass[32];      /* the pass the gather loop is in */
+    char pass[128];     /* the passes the gather loop is in, '+'-joined */
     double bytes[N_PROBES];
 } probe_set;
 
@@ -1127,10 +1145,11 @@ static int probe_setup(bench_ctx *b, probe_set *ps)
     int rc = tdir ? RS_OK : RS_ERR;
     for (int i = 0; i < N_PROBES && rc == RS_OK; i++) {
         const fetch_probe *p = &fetch_probes[i];
-        char pass[32] = "";
+        char pass[128] = "";
         ps->sh[i] = p->body ? probe_gen(b, p, tdir) : b->seed;
         if (!ps->sh[i] ||
-            probe_pass(b, ps->sh[i], p, p->body ? p->body : gather_body, pass, &ps->bytes[i]) != RS_OK)
+            probe_pass(b, ps->sh[i], p, p->body ? p->body : gather_body, pass, sizeof pass, &ps->bytes[i]) !=
+                RS_OK)
             rc = RS_ERR;
         else if (i && strcmp(pass, ps->pass)) {
             rs_error("bench: fetch probe %s rewrote pass %s, the real gather is in %s", p->tag, pass,
@@ -1166,7 +1185,7 @@ static void probe_time(bench_ctx *b, const probe_set *ps, const char *backend, c
             char tag[96];
             snprintf(tag, sizeof tag, "%s-probe-%s-%d", backend, fetch_probes[i].tag, k);
             cJSON *r = run_once(b, ps->sh[i], backend, scene, size, tag);
-            t[i][k] = r ? pass_ms(r, ps->pass) : NAN;
+            t[i][k] = r ? passes_ms(r, ps->pass) : NAN;
             cJSON_Delete(r);
         }
     for (int i = 0; i < N_PROBES; i++)

@@ -21,7 +21,7 @@ const char *spvSoftwareVersionString(void);
 
 static const rs_help_opt gen_opts[] = {
     {"VARIANT.ini", "variant parameters, INI with [sections] or dotted keys (SPEC 4)", "none: the defaults"},
-    {"--preset NAME", "apply a named preset after the INI; the only one is seed", "none"},
+    {"--preset NAME", "apply a named preset after the INI: seed (the source report) or fast (seed at half-resolution indirect and ssao)", "none"},
     {"--set KEY=VALUE", "set one parameter after the preset; repeatable (up to 256)", "none"},
     {"--mode baked|dynamic|spec", "bake parameters into the shaders, read them from a buffer, or make them specialization constants (vk, gl-spirv)", "baked"},
     {"--glsl 450|410", "also emit GLSL 4.10 sources (glsl410/) with 410", "450"},
@@ -123,7 +123,7 @@ typedef struct help_cmd {
 
 #define OPTS(a) a, (int)RS_COUNT(a)
 static const help_cmd cmds[] = {
-    {"gen", "rsmc gen [VARIANT.ini] [--preset seed] [--set key=value]... [--mode baked|dynamic|spec] [--glsl 450|410] "
+    {"gen", "rsmc gen [VARIANT.ini] [--preset seed|fast] [--set key=value]... [--mode baked|dynamic|spec] [--glsl 450|410] "
             "[-O] [--cache DIR|--no-cache] [--sweep key=v1,v2]... [--quiet] -o DIR",
      "rsmc gen [VARIANT.ini] [--preset NAME] [--set KEY=VALUE]... [--mode baked|dynamic|spec]\n"
      "         [--glsl 450|410] [-O] [--cache DIR | --no-cache] [--sweep KEY=V1,V2,...]... [--quiet] -o DIR\n"

@@ -47,7 +47,7 @@ import json, sys
 m = json.load(open(sys.argv[1]))
 fp = json.load(open(sys.argv[2]))["fetch_probes"]
 gather = [p for p in m["passes"] if "RSM_POINTS" in p["placeholders"]]
-assert len(gather) == 1 and fp["pass"] == gather[0]["name"], (fp, gather)
+assert gather and fp["pass"] == "+".join(p["name"] for p in gather), (fp, gather)
 assert fp["size"] == 64 and fp["rounds"] == 1, fp
 fmt = {(p["name"], o["name"]): o["format"] for p in m["passes"] for o in p["outputs"]}
 size = {"rgba32f": 16, "rgba16f": 8, "r32f": 4, "r16f": 2, "d32f": 4, "rgba8": 4}
@@ -95,7 +95,7 @@ bench_fails "bench with gen failing" \
 # A gather loop that is not the one the probes rewrite fails the bench (a
 # probe that changed nothing would time the real pass under a probe's name).
 mkdir -p "$T/edited-templates" && cp templates/* "$T/edited-templates/"
-sed -i 's/max(dot(r, r), dmin2)/max(dot(r, r), dmin2 * 1.0)/' "$T/edited-templates/lighting.frag"
+sed -i 's/max(dot(r, r), dmin2)/max(dot(r, r), dmin2 * 1.0)/' "$T/edited-templates/"*.frag "$T/edited-templates/"*.glsl
 check_err "bench with a changed gather loop: exit 2, one line" \
     "bench: fetch probe real: no pass of .*/gen-seed has the RSM gather loop body the probes rewrite .*: the templates changed" \
     env RSMC_TEMPLATES="$T/edited-templates" "$RSMC" bench --quick -o "$T/be"

@@ -18,7 +18,7 @@ done
 
 # two runs of the same variant agree, and bit for bit (llvmpipe is deterministic)
 check_exit "diff same variant exits 0" 0 "$RSMC" diff "$T/run-a" "$T/run-a2"
-check "diff prints the summary line last" grep -qE '^diff: 14 attachments, 14 within tolerance, 0 over$' <(tail -1 "$T/out")
+check "diff prints the summary line last" grep -qE '^diff: ([0-9]+) attachments, \1 within tolerance, 0 over$' <(tail -1 "$T/out")
 check_exit "diff --same on two identical runs exits 0" 0 "$RSMC" diff --same "$T/run-a" "$T/run-a2"
 
 # another variant: lighting is the first pass that differs
