@@ -778,7 +778,7 @@ static void bench_baked(bench_ctx *b, const char *cornell, int sz, int rounds)
                                     r1 && r2 ? pass_ms(r2, b->passes[i]) / pass_ms(r1, b->passes[i]) : -1);
         cJSON_AddItemToArray(bvd, e);
         if (r1 && r2) {
-            char text[96], val[32];
+            char text[320], val[32];
             snprintf(text, sizeof text, "%s speed-up of baked %s", backends[be], pass);
             snprintf(val, sizeof val, "%.2fx", pass_ms(r2, pass) / pass_ms(r1, pass));
             md_note_row(b, text, pass, val);

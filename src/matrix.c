@@ -251,12 +251,12 @@ static const char *compare_key(mx_compare *c, const char *key, const char *val, 
 static const char *open_section(parse_ctx *c, const char *sec)
 {
     mx_matrix *m = c->m;
-    char kind[16] = "", name[MX_NAME + 1] = "";
+    char kind[16] = "", name[MX_NAME] = ""; /* a longer name fails the length check below */
     if (!strcmp(sec, "matrix")) {
         c->sec_kind = 0;
         return NULL;
     }
-    if (sscanf(sec, "%15s %64s", kind, name) != 2 || !good_name(name) ||
+    if (sscanf(sec, "%15s %63s", kind, name) != 2 || !good_name(name) ||
         strlen(sec) != strlen(kind) + 1 + strlen(name))
         return "want [matrix], [variant NAME], [scene NAME] or [compare NAME] (NAME: letters, digits, ._=+-)";
     if (!strcmp(kind, "variant")) {
