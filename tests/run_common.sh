@@ -49,7 +49,10 @@ run_common_frames() {
     local be=$1
     "$RSMC" run --shaders "$SH" --backend "$be" "$SCENE" -W 32 -H 32 --frames 3 -o "$T/frames-$be" >"$T/frames.out" 2>"$T/frames.err"
     local rc=$?
-    if [ $rc -eq 0 ] && grep -qE '^lighting +[0-9.]+ +[0-9.]+' "$T/frames.out" && grep -q '"frames":	3' "$T/frames-$be/run.json"; then
+    local last np
+    last=$(manifest_passes "$SH" | tail -1)
+    np=$(manifest_passes "$SH" | grep -c .)
+    if [ $rc -eq 0 ] && grep -qE "^$last +[0-9.]+ +[0-9.]+" "$T/frames.out" && grep -q '"frames":	3' "$T/frames-$be/run.json"; then
         ok "run $be --frames 3 reports per-pass times"
     else
         notok "run $be --frames 3 reports per-pass times (exit $rc: $(head -c 300 "$T/frames.err"))"
@@ -57,8 +60,8 @@ run_common_frames() {
     # each pass lists its 3 timed frames (gpu_ms_frames), all positive
     local n
     n=$(tr -d ' \t\n' <"$T/frames-$be/run.json" | grep -oE '"gpu_ms_frames":\[[0-9.e+-]+,[0-9.e+-]+,[0-9.e+-]+\]' | grep -vcE '[[,]-|[[,]0[],]')
-    if [ "$n" -eq 5 ]; then ok "run $be: gpu_ms_frames has 3 positive times for each of 5 passes"
-    else notok "run $be: gpu_ms_frames has 3 positive times for each of 5 passes (got $n)"; fi
+    if [ "$n" -eq "$np" ]; then ok "run $be: gpu_ms_frames has 3 positive times for each of the $np passes"
+    else notok "run $be: gpu_ms_frames has 3 positive times for each of the $np passes (got $n)"; fi
 }
 
 run_common_bad_inputs() {

@@ -262,7 +262,8 @@ static void write_pattern_exr(const char *dir, int i)
 static void t_inputs_from(void **state)
 {
     (void)state;
-    const char *in = tmp_path("in");
+    char in[1300]; /* a copy: tmp_path's buffers are reused */
+    snprintf(in, sizeof in, "%s", tmp_path("in"));
     assert_int_equal(rs_mkdir_p(in), RS_OK);
     write_pattern_exr(in, 0);
     write_pattern_exr(in, 1);
