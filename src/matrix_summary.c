@@ -183,25 +183,7 @@ static cJSON *finish(cJSON *jobs, cJSON *cmps)
 
 static void xml_esc(rs_buf *b, const char *s)
 {
-    for (; *s; s++) {
-        switch (*s) {
-        case '<':
-            rs_buf_puts(b, "&lt;");
-            break;
-        case '>':
-            rs_buf_puts(b, "&gt;");
-            break;
-        case '&':
-            rs_buf_puts(b, "&amp;");
-            break;
-        case '"':
-            rs_buf_puts(b, "&quot;");
-            break;
-        default:
-            if ((unsigned char)*s >= 0x20 || *s == '\t')
-                rs_buf_append(b, s, 1);
-        }
-    }
+    rs_buf_put_escaped(b, s, 1);
 }
 
 /* "first diverging pass lighting; worst lighting.color 3.2 x tolerance" */

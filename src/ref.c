@@ -652,9 +652,7 @@ static int load_run_pass(const char *run, const char *pass, rs_layer **layers, i
     return rc;
 }
 
-/* A path from run.json: as written (relative to where run was started);
- * when that does not exist, relative to the run folder's parent. */
-static char *resolve_path(const char *run, const char *p)
+char *rs_ref_run_path(const char *run, const char *p)
 {
     if (p[0] == '/' || rs_file_exists(p))
         return rs_strdup(p);
@@ -788,8 +786,8 @@ static int read_run_json(const char *run, ref_state *s)
             rs_error("%s: %s: missing or not a string", jp, !sh ? "shaders" : "scene");
             rc = RS_ERR;
         } else {
-            s->shaders = resolve_path(run, sh);
-            s->scene = resolve_path(run, scn);
+            s->shaders = rs_ref_run_path(run, sh);
+            s->scene = rs_ref_run_path(run, scn);
         }
     }
     cJSON_Delete(j);

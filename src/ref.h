@@ -85,4 +85,9 @@ void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const
  * pass added to the templates since). */
 const char *rs_ref_cpu_attachment(const char *pass);
 
+/* A path that RUN/run.json names (shaders, scene): as written (relative to
+ * where the run was started); when that does not exist, relative to the
+ * run folder's parent. Malloc'd. */
+char *rs_ref_run_path(const char *run, const char *p);
+
 #endif

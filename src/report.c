@@ -124,24 +124,7 @@ cJSON *rs_diff_row_json(const rs_diff_row *row, int same)
 
 static void esc(rs_buf *b, const char *s)
 {
-    for (; *s; s++) {
-        switch (*s) {
-        case '<':
-            rs_buf_puts(b, "&lt;");
-            break;
-        case '>':
-            rs_buf_puts(b, "&gt;");
-            break;
-        case '&':
-            rs_buf_puts(b, "&amp;");
-            break;
-        case '"':
-            rs_buf_puts(b, "&quot;");
-            break;
-        default:
-            rs_buf_append(b, s, 1);
-        }
-    }
+    rs_buf_put_escaped(b, s, 0);
 }
 
 static void num(rs_buf *b, double v)

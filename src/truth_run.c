@@ -35,21 +35,6 @@
 
 /* ---------------------------------------------------------------- run files */
 
-/* A path from run.json: as written, else relative to the run's parent
- * (the rule of `rsmc ref`). */
-static char *resolve_path(const char *run, const char *p)
-{
-    if (p[0] == '/' || rs_file_exists(p))
-        return rs_strdup(p);
-    char *parent = rs_path_join(run, "..");
-    char *q = rs_path_join(parent, p);
-    free(parent);
-    if (rs_file_exists(q))
-        return q;
-    free(q);
-    return rs_strdup(p);
-}
-
 /* RUN/run.json's "scene", resolved (malloc'd), or NULL after an error. */
 static char *run_scene(const char *run)
 {
@@ -67,7 +52,7 @@ static char *run_scene(const char *run)
     else if (j && !cJSON_IsString(v))
         rs_error("%s: scene: missing or not a string", jp);
     else if (j)
-        out = resolve_path(run, v->valuestring);
+        out = rs_ref_run_path(run, v->valuestring);
     cJSON_Delete(j);
     free(text);
     free(jp);

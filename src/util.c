@@ -706,3 +706,26 @@ int rs_split_words(char *buf, const char *sep, char **words, int max)
     }
     return n;
 }
+
+void rs_buf_put_escaped(rs_buf *b, const char *s, int drop_controls)
+{
+    for (; *s; s++) {
+        switch (*s) {
+        case '<':
+            rs_buf_puts(b, "&lt;");
+            break;
+        case '>':
+            rs_buf_puts(b, "&gt;");
+            break;
+        case '&':
+            rs_buf_puts(b, "&amp;");
+            break;
+        case '"':
+            rs_buf_puts(b, "&quot;");
+            break;
+        default:
+            if (!drop_controls || (unsigned char)*s >= 0x20 || *s == '\t')
+                rs_buf_append(b, s, 1);
+        }
+    }
+}

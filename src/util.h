@@ -132,5 +132,9 @@ void rs_buf_append(rs_buf *b, const char *s, size_t n);
 void rs_buf_puts(rs_buf *b, const char *s);
 void rs_buf_printf(rs_buf *b, const char *fmt, ...) RS_PRINTF(2, 3);
 void rs_buf_free(rs_buf *b);
+/* Appends S to B with < > & " escaped for HTML and XML text and attributes;
+ * with DROP_CONTROLS, control characters but tab are left out (XML 1.0
+ * forbids most of them). */
+void rs_buf_put_escaped(rs_buf *b, const char *s, int drop_controls);
 
 #endif
