@@ -13,6 +13,7 @@
 
 #include <ctype.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -290,13 +291,9 @@ static void relax_run(relax_ctx *c, pcg32 *rng, int iters)
     }
 }
 
-int rs_poisson_generate(int n, uint32_t seed, rs_pointset *out)
+/* The relaxed set of N points for SEED, rounded to float, into XY (2n). */
+static void poisson_compute(int n, uint32_t seed, float *xy)
 {
-    memset(out, 0, sizeof *out);
-    if (n < 1 || n > MAX_POINTS) {
-        rs_error("poisson: n=%d: out of range, want 1..%d", n, MAX_POINTS);
-        return RS_ERR;
-    }
     pcg32 rng;
     pcg32_seed(&rng, seed, STREAM_POISSON);
     size_t bytes = sizeof(double) * 2 * (size_t)n;
@@ -328,29 +325,98 @@ int rs_poisson_generate(int n, uint32_t seed, rs_pointset *out)
         free(c.gr.head);
         free(c.gr.next);
     }
-    const double *best = c.best;
-    out->n = n;
-    out->xy = rs_malloc(sizeof(float) * 2 * (size_t)n);
     for (int i = 0; i < 2 * n; i++)
-        out->xy[i] = (float)best[i];
+        xy[i] = (float)c.best[i];
     /* rounding may push a rim point out by an ulp: pull it back in */
     for (int i = 0; i < n; i++) {
-        float *q = &out->xy[2 * i];
+        float *q = &xy[2 * i];
         while ((double)q[0] * q[0] + (double)q[1] * q[1] > 1.0) {
             q[0] = nextafterf(q[0], 0.0f);
             q[1] = nextafterf(q[1], 0.0f);
         }
     }
-    qsort(out->xy, (size_t)n, sizeof(float) * 2, cmp_point);
+    qsort(xy, (size_t)n, sizeof(float) * 2, cmp_point);
     free(c.p);
     free(c.prev);
     free(c.disp);
     free(c.best);
+}
+
+/* Generated sets are pure functions of (n, seed), and a sweep or a tune asks
+ * for the same few sets once per variant (16 variants of a 4 x 4 sweep share
+ * 4 RSM sets and one of each PCSS set): the process keeps the first
+ * MEMO_CAP of them. Two workers that miss at once both compute the set
+ * (the same bytes); the first to come back stores it. */
+#define MEMO_CAP 64
+static struct {
+    int n;
+    uint32_t seed;
+    float *xy;
+} memo[MEMO_CAP];
+static int memo_len;
+static pthread_mutex_t memo_lock = PTHREAD_MUTEX_INITIALIZER;
+
+/* Copies the remembered set (n, seed) into XY; 0 if there is none. */
+static int memo_get(int n, uint32_t seed, float *xy)
+{
+    int found = 0;
+    pthread_mutex_lock(&memo_lock);
+    for (int i = 0; i < memo_len && !found; i++) {
+        if (memo[i].n == n && memo[i].seed == seed) {
+            memcpy(xy, memo[i].xy, sizeof(float) * 2 * (size_t)n);
+            found = 1;
+        }
+    }
+    pthread_mutex_unlock(&memo_lock);
+    return found;
+}
+
+static void memo_put(int n, uint32_t seed, const float *xy)
+{
+    pthread_mutex_lock(&memo_lock);
+    int have = 0;
+    for (int i = 0; i < memo_len && !have; i++)
+        have = memo[i].n == n && memo[i].seed == seed;
+    if (!have && memo_len < MEMO_CAP) {
+        memo[memo_len].xy = rs_malloc(sizeof(float) * 2 * (size_t)n);
+        memcpy(memo[memo_len].xy, xy, sizeof(float) * 2 * (size_t)n);
+        memo[memo_len].n = n;
+        memo[memo_len].seed = seed;
+        memo_len++;
+    }
+    pthread_mutex_unlock(&memo_lock);
+}
+
+static int poisson_set(int n, uint32_t seed, rs_pointset *out, int use_memo)
+{
+    memset(out, 0, sizeof *out);
+    if (n < 1 || n > MAX_POINTS) {
+        rs_error("poisson: n=%d: out of range, want 1..%d", n, MAX_POINTS);
+        return RS_ERR;
+    }
+    out->n = n;
+    out->xy = rs_malloc(sizeof(float) * 2 * (size_t)n);
+    if (!use_memo) {
+        poisson_compute(n, seed, out->xy);
+    } else if (!memo_get(n, seed, out->xy)) {
+        poisson_compute(n, seed, out->xy);
+        memo_put(n, seed, out->xy);
+    }
     rs_pointset_figures(out);
     rs_pointset_weights(out, RS_WEIGHT_UNIFORM);
     out->seed = seed;
     snprintf(out->source, sizeof out->source, "generated");
     return RS_OK;
+}
+
+int rs_poisson_generate(int n, uint32_t seed, rs_pointset *out)
+{
+    return poisson_set(n, seed, out, 1);
+}
+
+int rs_poisson_generate_fresh(int n, uint32_t seed, rs_pointset *out)
+{
+    return poisson_set(n, seed, out, 0);
 }
 
 /* ---- CSV ---- */

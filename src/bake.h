@@ -29,6 +29,10 @@ typedef struct rs_pointset {
  * (Points may lie on the rim; sorted by radius, then angle; N = 1 is the
  * centre; weights 1/n; source "generated". N outside 1..1024: RS_ERR.) */
 int rs_poisson_generate(int n, uint32_t seed, rs_pointset *out);
+/* The same set, always computed: rs_poisson_generate remembers the sets a
+ * process made (a sweep asks for the same few once per variant) and hands
+ * out copies; this one skips that memo (tests compare the two). */
+int rs_poisson_generate_fresh(int n, uint32_t seed, rs_pointset *out);
 /* Loads a CSV of "x,y" rows (a header row and '#' comments allowed);
  * checks every point is inside the unit disk. Errors name PATH:LINE. */
 int rs_pointset_load_csv(const char *path, rs_pointset *out);

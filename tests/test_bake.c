@@ -151,6 +151,14 @@ static void test_poisson_deterministic(void **state)
     assert_true(memcmp(a.xy, b.xy, sizeof(float) * 16) != 0);
     rs_pointset_free(&a);
     rs_pointset_free(&b);
+    /* the process-wide memo hands out what a fresh computation gives */
+    assert_int_equal(rs_poisson_generate(151, 1, &a), RS_OK);
+    assert_int_equal(rs_poisson_generate_fresh(151, 1, &b), RS_OK);
+    assert_memory_equal(a.xy, b.xy, sizeof(float) * 2 * 151);
+    assert_memory_equal(a.w, b.w, sizeof(float) * 151);
+    assert_true(a.rho == b.rho && a.d_min == b.d_min && a.seed == b.seed);
+    rs_pointset_free(&a);
+    rs_pointset_free(&b);
 }
 
 /* Every count works (any quality), quickly. Sparse above 64 to keep the
