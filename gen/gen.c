@@ -435,14 +435,10 @@ static int write_index(const gen_args *a, const job *jobs, const int *combo_idx,
                                     a->sweeps[s].values[combo_idx[i * MAX_SWEEPS + s]]);
         cJSON_AddItemToArray(vs, e);
     }
-    char *txt = cJSON_Print(o);
-    cJSON_Delete(o);
-    char *full = rs_sprintf("%s\n", txt);
-    cJSON_free(txt);
     char *path = rs_path_join(root, "index.json");
-    int rc = rs_write_file_atomic(path, full, strlen(full));
+    int rc = rs_write_json(path, o);
+    cJSON_Delete(o);
     free(path);
-    free(full);
     return rc;
 }
 

@@ -207,9 +207,7 @@ char *gen_manifest_text(const gen_manifest_desc *d)
             cJSON_AddStringToObject(e, "label", t->passes[p].panels[i].label);
             cJSON_AddItemToArray(ov, e);
         }
-    char *txt = cJSON_Print(root);
+    char *out = rs_json_text(root);
     cJSON_Delete(root);
-    char *out = rs_sprintf("%s\n", txt);
-    cJSON_free(txt);
     return out;
 }

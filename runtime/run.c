@@ -363,16 +363,10 @@ static int write_json(const char *dir, const run_args *a, const rt_manifest *m, 
         cJSON_AddNumberToObject(j, "glsl_version", a->glsl);
     else
         cJSON_AddNullToObject(j, "glsl_version");
-    char *text = cJSON_Print(j);
-    cJSON_Delete(j);
     char *path = rs_path_join(dir, "run.json");
-    rs_buf b = {0};
-    rs_buf_puts(&b, text);
-    rs_buf_puts(&b, "\n");
-    int rc = rs_write_file_atomic(path, b.data, b.len);
-    rs_buf_free(&b);
+    int rc = rs_write_json(path, j);
+    cJSON_Delete(j);
     free(path);
-    free(text);
     return rc;
 }
 

@@ -192,14 +192,7 @@ static void run_info(const char *dir, char *out, size_t cap)
 
 static int write_json(const char *path, cJSON *root)
 {
-    char *text = cJSON_Print(root);
-    rs_buf b = {0};
-    rs_buf_puts(&b, text);
-    rs_buf_puts(&b, "\n");
-    free(text);
-    int rc = rs_write_file_atomic(path, b.data, b.len);
-    rs_buf_free(&b);
-    return rc;
+    return rs_write_json(path, root);
 }
 
 static int write_preview(const char *path, const rs_layer *l)

@@ -304,11 +304,10 @@ int mx_job_main(int argc, char **argv)
         record_run(r, a.dir);
     else if (strcmp(a.kind, "store"))
         record_cmp(r, a.kind, a.dir, rc, a.expect_fail);
-    char *txt = cJSON_Print(r);
+    char *text = rs_json_text(r);
     cJSON_Delete(r);
-    char *text = rs_sprintf("%s\n", txt);
     rs_result w = mx_write_if_changed(a.result, text);
-    free(txt), free(text), free(logp), free(errp);
+    free(text), free(logp), free(errp);
     return w == RS_OK ? 0 : RS_EXIT_BAD_INPUT;
 }
 
@@ -358,9 +357,8 @@ int mx_store_golden_main(int argc, char **argv)
     cJSON_AddStringToObject(g, "source", argv[1]);
     record_run(g, argv[1]);
     cJSON_Delete(run);
-    char *txt = cJSON_Print(g);
+    char *text = rs_json_text(g);
     cJSON_Delete(g);
-    char *text = rs_sprintf("%s\n", txt);
     rs_stage st = {0};
     rs_result rc = rs_stage_begin(&st, argv[2]);
     if (rc == RS_OK) {
@@ -374,6 +372,6 @@ int mx_store_golden_main(int argc, char **argv)
         else
             rs_stage_abort(&st);
     }
-    free(txt), free(text);
+    free(text);
     return rc == RS_OK ? 0 : RS_EXIT_BAD_INPUT;
 }

@@ -625,10 +625,8 @@ static char *plan_text(const plan *p)
             cJSON_AddStringToObject(o, "expect", j->expect_fail ? "fail" : "pass");
         cJSON_AddItemToArray(arr, o);
     }
-    char *txt = cJSON_Print(root);
+    char *out = rs_json_text(root);
     cJSON_Delete(root);
-    char *out = rs_sprintf("%s\n", txt);
-    free(txt);
     return out;
 }
 

@@ -387,7 +387,7 @@ static char *html_text(const cJSON *s)
 
 static rs_result write_all(const char *dir, const cJSON *s)
 {
-    char *txt = cJSON_Print(s), *json = rs_sprintf("%s\n", txt), *xml = junit_text(s), *html = html_text(s);
+    char *json = rs_json_text(s), *xml = junit_text(s), *html = html_text(s);
     const char *names[] = {"summary.json", "junit.xml", "summary.html"};
     const char *texts[] = {json, xml, html};
     rs_result rc = rs_mkdir_p(dir);
@@ -396,7 +396,7 @@ static rs_result write_all(const char *dir, const cJSON *s)
         rc = rs_write_file_atomic(p, texts[i], strlen(texts[i]));
         free(p);
     }
-    free(txt), free(json), free(xml), free(html);
+    free(json), free(xml), free(html);
     return rc;
 }
 

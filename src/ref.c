@@ -1283,16 +1283,10 @@ static int write_ref_json(const char *dir, const ref_state *s, const ref_args *a
     for (int i = 0; i < w->r.n_rows; i++)
         cJSON_AddItemToArray(arr, rs_diff_row_json(&w->rows[i], 0));
     cJSON_AddItemToObject(root, "no_cpu_implementation", no_cpu_json(s));
-    char *txt = cJSON_Print(root);
-    cJSON_Delete(root);
-    rs_buf b = {0};
-    rs_buf_puts(&b, txt);
-    rs_buf_puts(&b, "\n");
-    free(txt);
     char *jp = rs_path_join(dir, "ref.json");
-    int rc = rs_write_file_atomic(jp, b.data, b.len);
+    int rc = rs_write_json(jp, root);
+    cJSON_Delete(root);
     free(jp);
-    rs_buf_free(&b);
     return rc;
 }
 

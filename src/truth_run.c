@@ -556,14 +556,10 @@ static int write_json(const char *dir, const truth_args *a, const truth_result *
         cJSON_AddItemToObject(root, "vs_rsm_whole", score_json(&r->vs_whole));
     }
     cJSON_AddNumberToObject(root, "error_png_scale", scale);
-    char *txt = cJSON_Print(root);
-    cJSON_Delete(root);
-    char *body = rs_sprintf("%s\n", txt);
-    free(txt);
     char *p = rs_path_join(dir, "truth.json");
-    int rc = rs_write_file_atomic(p, body, strlen(body));
+    int rc = rs_write_json(p, root);
+    cJSON_Delete(root);
     free(p);
-    free(body);
     return rc;
 }
 

@@ -55,10 +55,8 @@ static char *tune_json(const tune_args *a, const tune_variant *v, int n, int bes
         cJSON_AddBoolToObject(o, "pareto", v[i].on_front);
         cJSON_AddItemToArray(arr, o);
     }
-    char *txt = cJSON_Print(root);
+    char *out = rs_json_text(root);
     cJSON_Delete(root);
-    char *out = rs_sprintf("%s\n", txt);
-    free(txt);
     return out;
 }
 

@@ -16,6 +16,7 @@
 #include <sys/syscall.h>
 #include <time.h>
 #include <unistd.h>
+#include <cjson/cJSON.h>
 #include <xxhash.h>
 
 const char *rs_result_name(rs_result r)
@@ -728,4 +729,20 @@ void rs_buf_put_escaped(rs_buf *b, const char *s, int drop_controls)
                 rs_buf_append(b, s, 1);
         }
     }
+}
+
+char *rs_json_text(const cJSON *j)
+{
+    char *txt = cJSON_Print(j);
+    char *out = rs_sprintf("%s\n", txt ? txt : "null");
+    cJSON_free(txt);
+    return out;
+}
+
+rs_result rs_write_json(const char *path, const cJSON *j)
+{
+    char *text = rs_json_text(j);
+    rs_result rc = rs_write_file_atomic(path, text, strlen(text));
+    free(text);
+    return rc;
 }

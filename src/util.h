@@ -59,6 +59,12 @@ char *rs_read_file_quiet(const char *path, size_t *len);
 /* Writes PATH.tmp-PID then renames onto PATH. Prints an error and returns
  * RS_ERR on failure. */
 rs_result rs_write_file_atomic(const char *path, const void *data, size_t len);
+/* cJSON_Print(J) and a final newline, malloc'd: the form of every JSON file
+ * rsmc writes. */
+struct cJSON;
+char *rs_json_text(const struct cJSON *j);
+/* Writes rs_json_text(J) to PATH with rs_write_file_atomic. */
+rs_result rs_write_json(const char *path, const struct cJSON *j);
 /* mkdir -p; prints an error naming the folder and returns RS_ERR on failure. */
 rs_result rs_mkdir_p(const char *path);
 /* rm -rf (silent; RS_OK if the path is gone afterwards, else RS_ERR). */
