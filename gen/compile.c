@@ -11,6 +11,7 @@
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "spirv_check.h"
 #include "util.h"
@@ -242,6 +243,81 @@ static uint32_t *shared_wait(long i, size_t *n)
     return w;
 }
 
+/* The on-disk form of a module: "rsmc-module 1 BODYLEN NWORDS\n", the body
+ * text, then the words. */
+#define MODULE_MAGIC "rsmc-module 1"
+
+static char *module_path(const gen_compile_desc *d, uint64_t key)
+{
+    char hex[17];
+    rs_hex64(key, hex);
+    char *name = rs_sprintf("%s-%s.mod", hex, d->build_id ? d->build_id : "0");
+    char *p = rs_path_join(d->module_cache, name);
+    free(name);
+    return p;
+}
+
+/* The cached module of KEY/BODY, validated, or NULL (silent). */
+static uint32_t *module_load(const gen_compile_desc *d, uint64_t key, const char *body, size_t *n)
+{
+    char *path = module_path(d, key);
+    size_t len = 0;
+    char *data = rs_read_file_quiet(path, &len);
+    free(path);
+    uint32_t *w = NULL;
+    size_t blen = 0, nw = 0;
+    int head = 0;
+    if (data && sscanf(data, MODULE_MAGIC " %zu %zu\n%n", &blen, &nw, &head) == 2 && head > 0 &&
+        blen == strlen(body) && nw > 0 && nw < ((size_t)1 << 26) && (size_t)head + blen + 4 * nw == len &&
+        !memcmp(data + head, body, blen)) {
+        w = rs_malloc(nw * sizeof *w);
+        memcpy(w, data + head + blen, nw * sizeof *w);
+        char *msg = NULL;
+        if (rs_spirv_validate(spv_env(d->target), w, nw, &msg) != RS_OK) {
+            free(msg);
+            free(w);
+            w = NULL;
+        }
+    }
+    free(data);
+    *n = w ? nw : 0;
+    return w;
+}
+
+/* Best effort and silent (a read-only cache only costs the compile): a
+ * temporary name of this process, then a rename. Only the thread that
+ * claimed the module in the table writes it. */
+static void module_store(const gen_compile_desc *d, uint64_t key, const char *body, const uint32_t *w, size_t n)
+{
+    rs_buf b = {0};
+    rs_buf_printf(&b, MODULE_MAGIC " %zu %zu\n", strlen(body), n);
+    rs_buf_puts(&b, body);
+    rs_buf_append(&b, (const char *)w, n * sizeof *w);
+    char *path = module_path(d, key);
+    char *tmp = rs_sprintf("%s.tmp-%ld", path, (long)getpid());
+    FILE *f = fopen(tmp, "wb");
+    int ok = f && fwrite(b.data, 1, b.len, f) == b.len;
+    if (f)
+        ok &= fclose(f) == 0;
+    if (!ok || rename(tmp, path) != 0)
+        unlink(tmp);
+    free(tmp);
+    free(path);
+    rs_buf_free(&b);
+}
+
+/* gen_compile, or the module cache's copy when it holds this text. */
+static int compile_or_load(const gen_compile_desc *d, uint64_t key, const char *body, uint32_t **words,
+                           size_t *n_words)
+{
+    if (d->module_cache && (*words = module_load(d, key, body, n_words)))
+        return RS_OK;
+    int rc = gen_compile(d, words, n_words);
+    if (rc == RS_OK && d->module_cache)
+        module_store(d, key, body, *words, *n_words);
+    return rc;
+}
+
 int gen_compile_shared(const gen_compile_desc *d, uint32_t **words, size_t *n_words)
 {
     assert(d->target != GEN_TARGET_GL_GLSL && words && n_words);
@@ -262,7 +338,7 @@ int gen_compile_shared(const gen_compile_desc *d, uint32_t **words, size_t *n_wo
         shared_mods[i] = (shared_module){.key = key, .text = rs_strdup(body)};
     }
     pthread_mutex_unlock(&shared_lock);
-    int rc = gen_compile(d, words, n_words);
+    int rc = compile_or_load(d, key, body, words, n_words);
     pthread_mutex_lock(&shared_lock);
     shared_module *e = &shared_mods[i];
     if (rc == RS_OK) {
@@ -504,6 +580,8 @@ static int compile_one(const gen_spec_out *so, int stage, gen_target target, int
         .glsl_version = version,
         .optimize = o->optimize,
         .variant_key = key,
+        .module_cache = o->module_cache,
+        .build_id = o->build_id,
     };
     if (o->spec && target != GEN_TARGET_GL_GLSL)
         return gen_compile_shared(&cd, w, n);

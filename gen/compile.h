@@ -34,6 +34,10 @@ typedef struct gen_compile_desc {
     int glsl_version;        /* 450 or 410 (410 only for GEN_TARGET_GL_GLSL) */
     int optimize;            /* -O */
     const char *variant_key; /* for messages */
+    /* gen_compile_shared only: a folder of modules kept across runs (NULL:
+     * none) and the generator build they came from (part of each name) */
+    const char *module_cache;
+    const char *build_id;
 } gen_compile_desc;
 
 void gen_compile_init(void);
@@ -44,7 +48,11 @@ int gen_compile(const gen_compile_desc *d, uint32_t **words, size_t *n_words);
  * the source (less its first line, the header comment that names the
  * variant), stage, target, version and -O: a text compiled before is not
  * compiled again. Thread-safe. For spec mode, whose sweeps repeat the same
- * few texts; baked sweeps would only grow the table. */
+ * few texts; baked sweeps would only grow the table. With d->module_cache
+ * the table persists across runs: a module is read from
+ * MODULE_CACHE/KEY-BUILD.mod (its source text and its words; a file whose
+ * text differs, or whose words fail spirv-val, is compiled again) and
+ * stored there after a compile (best effort, silent, atomic). */
 int gen_compile_shared(const gen_compile_desc *d, uint32_t **words, size_t *n_words);
 
 #endif
@@ -62,6 +70,8 @@ typedef struct gen_options {
     int spec;                 /* --mode spec */
     int glsl410;              /* --glsl 410: also write glsl410/ */
     int optimize;             /* -O */
+    const char *module_cache; /* spec mode: modules kept across runs (gen_compile_shared), or NULL */
+    const char *build_id;     /* the generator build (cache entry names) */
 } gen_options;
 
 /* The text a placeholder NAME expands to for pass PI of o->passes and

@@ -522,15 +522,24 @@ static int gen_run(const gen_args *a)
     if (rc == RS_OK)
         rc = rs_stage_begin(&st, a->out);
     if (rc == RS_OK) {
+        char bid[17];
+        build_id(bid);
+        /* spec mode: its modules serve every variant of a shape, in this run
+         * and in later ones (values change, the module does not) */
+        char *modules = cache && a->spec ? rs_path_join(cache, "modules") : NULL;
+        if (modules && mkdir_quiet(modules) != RS_OK) {
+            free(modules);
+            modules = NULL;
+        }
         gen_options o = {.passes = table,
                          .template_dir = tdir,
                          .display = tdisp,
                          .dynamic = a->dynamic,
                          .spec = a->spec,
                          .glsl410 = a->glsl410,
-                         .optimize = a->optimize};
-        char bid[17];
-        build_id(bid);
+                         .optimize = a->optimize,
+                         .module_cache = modules,
+                         .build_id = bid};
         rs_progress prog;
         /* a single variant takes a second: a line only for a sweep */
         rs_progress_begin(&prog, "gen --sweep", "variants", a->n_sweeps ? n_jobs : 0, a->quiet);
@@ -549,6 +558,7 @@ static int gen_run(const gen_args *a)
             rc = rs_stage_commit(&st);
         else
             rs_stage_abort(&st);
+        free(modules);
     }
     free(table);
     free(tdir);

@@ -91,6 +91,34 @@ else
     notok "spec sweep: $(head -c 300 "$T/sweep.out")"
 fi
 
+# the module cache: spec modules outlive the run. A sweep of other values
+# with a warm cache compiles nothing (no module file is added) and writes the
+# bytes a --no-cache run writes; a module file whose words are damaged is
+# compiled again, and the output stays the same.
+MC="$T/mcache"
+mgen() { XDG_CACHE_HOME="$MC" "$RSMC" gen --preset seed --mode spec "$@" >"$T/mgen.out" 2>&1; }
+if mgen --sweep rsm.samples=8,9 --sweep ssao.kernel=4,5 -o "$T/mc1" &&
+    mgen --sweep rsm.samples=10,11 --sweep ssao.kernel=6,7 -o "$T/mc2"; then
+    n1=$(ls "$MC/rsmc/modules" | wc -l)
+    check "module cache: the first spec sweep stored its modules ($n1)" test "$n1" -ge 10
+    mgen --sweep rsm.samples=12,13 -o "$T/mc3"
+    check "module cache: a sweep of other values adds none" test "$(ls "$MC/rsmc/modules" | wc -l)" = "$n1"
+    check_exit "module cache: gen --no-cache of the second sweep" 0 "$RSMC" gen --preset seed --mode spec \
+        --no-cache --sweep rsm.samples=10,11 --sweep ssao.kernel=6,7 -o "$T/mc2n"
+    check "module cache: warm output = --no-cache output, byte for byte" diff -r "$T/mc2" "$T/mc2n"
+    for f in "$MC"/rsmc/modules/*.mod; do
+        python3 -c 'import sys; p = sys.argv[1]; d = bytearray(open(p, "rb").read()); d[-8:] = b"\xff" * 8; open(p, "wb").write(d)' "$f"
+    done
+    rm -rf "$MC"/rsmc/[0-9a-f]*-* # the variant entries, so gen reaches the modules
+    if mgen --sweep rsm.samples=10,11 --sweep ssao.kernel=6,7 -o "$T/mc4"; then
+        check "module cache: damaged modules are compiled again (same bytes)" diff -r "$T/mc4" "$T/mc2n"
+    else
+        notok "module cache: gen with damaged modules failed: $(head -c 300 "$T/mgen.out")"
+    fi
+else
+    notok "module cache: spec sweeps failed: $(head -c 300 "$T/mgen.out")"
+fi
+
 # tamper NAME FIELD DELTA : a copy of a.spec with constant NAME's FIELD moved by DELTA
 tamper() {
     local out="$T/a.spec.$1.$2"
