@@ -27,7 +27,7 @@ LAYERS = [
     (2, "gen",     ["gen/*"]),
     (2, "runtime", ["runtime/*"]),
     (3, "tools",   ["src/diffcore.*", "src/report.*", "src/diff.c", "src/ref.*",
-                    "src/bench.c", "src/truth*", "src/tune*", "src/matrix*"]),
+                    "src/bench*", "src/truth*", "src/tune*", "src/matrix*"]),
     (4, "cli",     ["src/main.c", "tests/*"]),
 ]
 SCANNED = ["gen", "runtime", "src", "tests"]

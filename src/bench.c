@@ -26,6 +26,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "bench.h"
 #include "cli.h"
 #include "help.h"
 #include "manifest.h"
@@ -60,27 +61,9 @@ static const bench_measure measures[] = {
     {M_TRIANGLES, "triangles", NULL, {0}},
 };
 enum { SWEEP_VALS = 4, N_MEASURES = (int)RS_COUNT(measures) };
+_Static_assert((int)N_MEASURES == (int)BENCH_N_MEASURES, "bench.h: BENCH_N_MEASURES is the count of measures");
 
-/* ---------------------------------------------------------------- context */
-
-typedef struct bench_ctx {
-    char self[4096];
-    char *dir;  /* output folder: created only when the bench is complete */
-    char *work; /* scratch folder beside dir (DIR.work) */
-    int failed; /* a child failed: one line printed, no more children run */
-    int quick;
-    int frames;
-    cJSON *root;
-    cJSON *runs; /* root's "runs" */
-    rs_buf md;
-    rs_buf devmd; /* device lines, appended to md last */
-    long peak_rss_kb;
-    rs_progress progress;    /* one step per rsmc child (gen or run) */
-    char *seed, *dyn, *half; /* generated variants */
-    int n_passes;            /* the seed variant's passes, in order */
-    char passes[RT_MAX_PASSES][32];
-    char mpass[N_MEASURES][2][32]; /* the passes each measurement times ("" = none) */
-} bench_ctx;
+/* ---------------------------------------------------------------- children */
 
 /* Runs ARGV (NULL-terminated) with stdout/stderr to LOG; returns exit status
  * (-1 on spawn failure) and the wall time in *secs. */
@@ -102,6 +85,8 @@ static int spawn_wait(bench_ctx *b, char *const argv[], const char *log, double 
         return -1;
     if (secs)
         *secs = rs_now() - t0;
+    b->last_cpu_s = (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+                    (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
     if (ru.ru_maxrss > b->peak_rss_kb)
         b->peak_rss_kb = ru.ru_maxrss;
     if (!strcmp(argv[0], b->self))
@@ -196,7 +181,7 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static double median(double *v, int n)
+double median(double *v, int n)
 {
     if (n <= 0)
         return 0;
@@ -225,8 +210,7 @@ static double fit_line(const double *x, const double *y, int n, double *a, doubl
     return n && my != 0 ? sqrt(ss / n) / fabs(my) : 0;
 }
 
-/* gen with extra args; returns seconds or -1. */
-static double run_gen(bench_ctx *b, const char *out, const char *cache, const char *const *extra)
+double run_gen(bench_ctx *b, const char *out, const char *cache, const char *const *extra)
 {
     char *argv[64];
     int n = 0;
@@ -321,12 +305,18 @@ static double run_baseline(bench_ctx *b, const char *shaders)
     return total;
 }
 
-/* One `rsmc run`; returns the parsed run.json (caller deletes), or NULL
- * when it failed (the bench then ends: b->failed). */
-static cJSON *run_once(bench_ctx *b, const char *shaders, const char *backend, const char *scene, int size,
-                       const char *tag)
+char *run_dir(const bench_ctx *b, const char *tag)
 {
-    char *out = rs_sprintf("%s/run-%s", b->work, tag);
+    return rs_sprintf("%s/run-%s", b->work, tag);
+}
+
+/* One `rsmc run` into run_dir(TAG), which stays; returns the parsed
+ * run.json (caller deletes), or NULL when it failed (the bench then ends:
+ * b->failed). */
+cJSON *run_kept(bench_ctx *b, const char *shaders, const char *backend, const char *scene, int size,
+                const char *tag)
+{
+    char *out = run_dir(b, tag);
     char ws[16], fr[16];
     snprintf(ws, sizeof ws, "%d", size);
     snprintf(fr, sizeof fr, "%d", b->frames);
@@ -356,12 +346,22 @@ static cJSON *run_once(bench_ctx *b, const char *shaders, const char *backend, c
         free(txt);
         free(p);
     }
+    free(out);
+    return j;
+}
+
+/* run_kept without the run folder. */
+cJSON *run_once(bench_ctx *b, const char *shaders, const char *backend, const char *scene, int size,
+                const char *tag)
+{
+    cJSON *j = run_kept(b, shaders, backend, scene, size, tag);
+    char *out = run_dir(b, tag);
     rs_remove_tree(out);
     free(out);
     return j;
 }
 
-static double pass_ms(const cJSON *run, const char *pass)
+double pass_ms(const cJSON *run, const char *pass)
 {
     const cJSON *p;
     cJSON_ArrayForEach(p, cJSON_GetObjectItem(run, "passes"))
@@ -373,7 +373,7 @@ static double pass_ms(const cJSON *run, const char *pass)
     return NAN;
 }
 
-static double frame_ms(const cJSON *run)
+double frame_ms(const cJSON *run)
 {
     double t = 0;
     const cJSON *p;
@@ -446,9 +446,7 @@ static double measure_ms(const bench_ctx *b, const bench_measure *m, const cJSON
     return mpass(b, m, 1) ? t + pass_ms(run, mpass(b, m, 1)) : t;
 }
 
-/* Index of the run (of N, NULLs skipped) with the median time of PASS (the
- * whole frame for NULL); -1 if none. */
-static int median_run(cJSON *const *runs, int n, const char *pass)
+int median_run(cJSON *const *runs, int n, const char *pass)
 {
     int idx[8], m = 0;
     double t[8];
@@ -468,8 +466,6 @@ static int median_run(cJSON *const *runs, int n, const char *pass)
         }
     return m ? idx[(m - 1) / 2] : -1;
 }
-
-enum { AB_MAX_ROUNDS = 3 };
 
 /* ROUNDS alternating runs of variants A and B on one backend (so that a
  * change in load falls on both), into ra[] and rb[]. */
@@ -495,7 +491,7 @@ static void ab_free(cJSON **ra, cJSON **rb, int rounds)
 
 /* ------------------------------------------------------------ table rows */
 
-static void md_run_row(bench_ctx *b, const char *label, const cJSON *run)
+void md_run_row(bench_ctx *b, const char *label, const cJSON *run)
 {
     rs_buf_printf(&b->md, "| %s |", label);
     for (int i = 0; i < b->n_passes; i++)
@@ -503,7 +499,7 @@ static void md_run_row(bench_ctx *b, const char *label, const cJSON *run)
     rs_buf_printf(&b->md, " %.2f |\n", run ? frame_ms(run) : NAN);
 }
 
-static void md_run_header(bench_ctx *b, const char *first)
+void md_run_header(bench_ctx *b, const char *first)
 {
     rs_buf_printf(&b->md, "| %s |", first);
     for (int i = 0; i < b->n_passes; i++)
@@ -528,7 +524,7 @@ static void md_note_row(bench_ctx *b, const char *text, const char *at, const ch
     rs_buf_puts(&b->md, " |\n");
 }
 
-static cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend, const char *scene,
+cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend, const char *scene,
                              int size, const char *variant)
 {
     cJSON *e = cJSON_CreateObject();
@@ -555,7 +551,7 @@ static cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *b
 
 /* The bundled scene NAME (a path inside the scenes folder) wherever rsmc is
  * run from or installed (src/paths.h). */
-static char *scene_path(const char *name)
+char *scene_path(const char *name)
 {
     char *p = NULL;
     return rs_scene_find(name, &p) == RS_OK ? p : rs_strdup(name);
@@ -563,48 +559,25 @@ static char *scene_path(const char *name)
 
 /* ------------------------------------------------------------ generator */
 
-/* gen --sweep arguments for every swept parameter of `measures` (KEY=V,V,..),
- * into ARGS (NULL-terminated) with their text in BUF. */
-static void sweep_args(const char **args, int cap, char bufs[][96])
+/* The seed variant only, when the generator is not timed (--only). */
+static int bench_gen_seed(bench_ctx *b)
 {
-    int n = 0;
-    for (size_t i = 0; i < RS_COUNT(measures) && n + 3 <= cap; i++) {
-        if (measures[i].kind != M_SWEEP)
-            continue;
-        char *t = bufs[n / 2];
-        int len = snprintf(t, 96, "%s=", measures[i].param);
-        for (int v = 0; v < SWEEP_VALS && len < 96; v++)
-            len += snprintf(t + len, (size_t)(96 - len), v ? ",%s" : "%s", measures[i].vals[v]);
-        args[n++] = "--sweep";
-        args[n++] = t;
+    char *out = rs_path_join(b->work, "gen-seed");
+    if (run_gen(b, out, NULL, NULL) < 0 || load_passes(b, out) != RS_OK) {
+        free(out);
+        return RS_ERR;
     }
-    args[n] = NULL;
-}
-
-/* The 16-variant sweep against 16 x the seed variant's baseline. */
-static void bench_gen_sweep(bench_ctx *b, cJSON *g, double mb)
-{
-    const char *sw[9];
-    char bufs[4][96];
-    sweep_args(sw, (int)RS_COUNT(sw), bufs);
-    char *sout = rs_path_join(b->work, "sweep");
-    double s = run_gen(b, sout, NULL, sw);
-    /* baseline for the sweep: 16 variants x per-stage compiles, timed
-     * on the seed variant and scaled (the same stages per variant). */
-    cJSON_AddNumberToObject(g, "sweep16_s", s);
-    cJSON_AddNumberToObject(g, "sweep16_baseline_s", mb * 16);
-    rs_buf_printf(&b->md,
-                  "| rsmc gen --sweep, 16 variants (all cores) | %.3f |\n"
-                  "| baseline for 16 variants (16 x the seed variant's per-stage time) | %.3f |\n",
-                  s, mb * 16);
-    rs_remove_tree(sout);
-    free(sout);
+    b->seed = out;
+    return RS_OK;
 }
 
 /* Cold, cached and baseline timings of gen on the seed variant, which stays
- * in b->seed for the runs. */
+ * in b->seed for the runs (b->base_stage_s: the baseline, for the sweep). */
 static int bench_gen(bench_ctx *b)
 {
+    b->base_stage_s = -1;
+    if (!(b->sections & BS_GEN))
+        return bench_gen_seed(b);
     cJSON *g = cJSON_AddObjectToObject(b->root, "generator");
     int reps = b->quick ? 1 : 5;
     double cold[8], warm[8], base[8];
@@ -627,18 +600,16 @@ static int bench_gen(bench_ctx *b)
     cJSON_AddNumberToObject(g, "cold_s", mc);
     cJSON_AddNumberToObject(g, "cached_s", mw);
     cJSON_AddNumberToObject(g, "glslangValidator_per_stage_s", mb);
+    b->base_stage_s = mb;
     rs_buf_printf(
         &b->md,
         "## Generator (seed variant: %d passes x 2 stages, GLSL + Vulkan SPIR-V + GL SPIR-V, validated)\n\n"
         "| what | seconds (median of %d) |\n|---|---:|\n"
         "| rsmc gen, cold (--no-cache) | %.3f |\n| rsmc gen, cached | %.3f |\n"
-        "| glslangValidator once per stage and target + spirv-val (baseline) | %.3f |\n",
+        "| glslangValidator once per stage and target + spirv-val (baseline) | %.3f |\n\n",
         b->n_passes, reps, mc, mw, mb);
-    if (!b->quick)
-        bench_gen_sweep(b, g, mb);
     if (b->failed)
         goto done;
-    rs_buf_puts(&b->md, "\n");
     b->seed = out;
     out = NULL;
     rc = RS_OK;
@@ -648,7 +619,7 @@ done:
     return rc;
 }
 
-static char *gen_variant(bench_ctx *b, const char *tag, const char *const *extra)
+char *gen_variant(bench_ctx *b, const char *tag, const char *const *extra)
 {
     char *out = rs_sprintf("%s/gen-%s", b->work, tag);
     char *cache = rs_path_join(b->work, "cache");
@@ -1258,19 +1229,55 @@ static int fetch_probe_children(int rounds)
 /* ------------------------------------------------------------ command */
 
 typedef struct bench_args {
-    int quick, gen_only, quiet;
+    int quick, quiet;
+    unsigned sections; /* bench_section bits */
+    const char *only;  /* --only LIST, checked after the other arguments */
     const char *dir;
 } bench_args;
 
+/* The --only names of the sections, in bench_section bit order. */
+static const char *const section_names[] = {"gen",     "sweep",   "sizes",     "baked",   "formats",
+                                            "probes",  "samples", "triangles", "presets", "modes"};
+_Static_assert(RS_COUNT(section_names) == 10 && (BS_ALL >> 9) == 1, "one name per bench_section bit");
+
+/* --only LIST: comma-separated section names into *bits; an unknown or
+ * empty name is one line naming it and the known names. */
+static int parse_only(const char *list, unsigned *bits)
+{
+    *bits = 0;
+    for (const char *q = list;;) {
+        size_t n = strcspn(q, ",");
+        size_t k = 0;
+        while (k < RS_COUNT(section_names) && !(strlen(section_names[k]) == n && !strncmp(q, section_names[k], n)))
+            k++;
+        if (k == RS_COUNT(section_names)) {
+            rs_buf known = {0};
+            for (size_t i = 0; i < RS_COUNT(section_names); i++)
+                rs_buf_printf(&known, "%s%s", i ? ", " : "", section_names[i]);
+            rs_error("bench: --only: unknown section '%.*s' (known: %s)", (int)n, q, known.data);
+            rs_buf_free(&known);
+            return RS_ERR;
+        }
+        *bits |= 1u << k;
+        if (!q[n])
+            return RS_OK;
+        q += n + 1;
+    }
+}
+
 static int parse_args(int argc, char **argv, bench_args *a)
 {
-    a->quick = a->gen_only = a->quiet = 0;
+    a->quick = a->quiet = 0;
+    a->sections = BS_ALL;
+    a->only = NULL;
     a->dir = "build/bench";
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--quick"))
             a->quick = 1;
         else if (!strcmp(argv[i], "--gen-only"))
-            a->gen_only = 1;
+            a->only = "gen,sweep";
+        else if (!strcmp(argv[i], "--only") && i + 1 < argc)
+            a->only = argv[++i];
         else if (!strcmp(argv[i], "--quiet"))
             a->quiet = 1;
         else if (!strcmp(argv[i], "-o") && i + 1 < argc)
@@ -1280,6 +1287,10 @@ static int parse_args(int argc, char **argv, bench_args *a)
             return RS_ERR;
         }
     }
+    if (a->only && parse_only(a->only, &a->sections) != RS_OK)
+        return RS_ERR;
+    if (a->quick) /* no quick form: the sample and triangle sweeps */
+        a->sections &= ~(unsigned)(BS_SAMPLES | BS_TRIANGLES);
     return RS_OK;
 }
 
@@ -1288,19 +1299,21 @@ static int parse_args(int argc, char **argv, bench_args *a)
  * measurement starts fewer; the line raises N if it runs over). */
 static int planned_children(const bench_args *a)
 {
+    const unsigned s = a->sections;
     int reps = a->quick ? 1 : 5, rounds = a->quick ? 1 : AB_MAX_ROUNDS, sizes = a->quick ? 1 : MAX_SIZES;
-    int n = reps + 1 + reps + (a->quick ? 0 : 1); /* cold, fill, cached, sweep */
-    if (a->gen_only)
-        return n;
-    n += 2 + sizes * N_BACKENDS + N_BACKENDS * 2 * rounds + 2 * 2 * rounds; /* variants, sizes, baked, formats */
-    n += fetch_probe_children(rounds);
-    if (!a->quick) {
+    int n = s & BS_GEN ? reps + 1 + reps : 1; /* cold, fill, cached; or the seed variant alone */
+    n += s & BS_SIZES ? sizes * N_BACKENDS : 0;
+    n += s & BS_BAKED ? 1 + N_BACKENDS * 2 * rounds : 0; /* the dynamic variant, its runs */
+    n += s & BS_FORMATS ? 1 + 2 * 2 * rounds : 0;        /* the rgba16f variant, gl and vk */
+    n += s & BS_PROBES ? fetch_probe_children(rounds) : 0;
+    if (s & BS_SAMPLES) {
         int sweeps = 0;
         for (int i = 0; i < N_MEASURES; i++)
             sweeps += measures[i].kind == M_SWEEP;
-        n += sweeps * SWEEP_VALS * 3 + 2 * 4; /* gen + gl + vk per value; triangles */
+        n += sweeps * SWEEP_VALS * 3; /* gen + gl + vk per value */
     }
-    return n;
+    n += s & BS_TRIANGLES ? 2 * 4 : 0;
+    return n + bench_tab_children(a->quick, s);
 }
 
 /* Own executable, output and scratch folders, the JSON root and the
@@ -1314,6 +1327,7 @@ static int bench_init(bench_ctx *b, const bench_args *a)
     }
     b->self[n] = 0;
     b->quick = a->quick;
+    b->sections = a->sections;
     b->frames = b->quick ? 5 : 7;
     b->dir = rs_strdup(a->dir);
     size_t n_dir = strlen(b->dir);
@@ -1336,26 +1350,36 @@ static int bench_init(bench_ctx *b, const bench_args *a)
     return RS_OK;
 }
 
-/* The runs: the dynamic and rgba16f-position variants, then every table. */
+/* The runs: the dynamic and rgba16f-position variants where a section
+ * needs them, then every table of b->sections. */
 static int bench_runs(bench_ctx *b)
 {
     static const char *const dyn_args[] = {"--mode", "dynamic", NULL};
     static const char *const half_args[] = {"--set", "attachments.position=rgba16f", NULL};
-    if (!(b->dyn = gen_variant(b, "dynamic", dyn_args)) ||
-        !(b->half = gen_variant(b, "position-rgba16f", half_args)))
+    const unsigned s = b->sections;
+    if (((s & BS_BAKED) && !(b->dyn = gen_variant(b, "dynamic", dyn_args))) ||
+        ((s & BS_FORMATS) && !(b->half = gen_variant(b, "position-rgba16f", half_args))))
         return RS_ERR;
     b->runs = cJSON_AddArrayToObject(b->root, "runs");
     char *cornell = scene_path("cornell-box/cornell.ini");
     const int sz = b->quick ? 64 : 512, rounds = b->quick ? 1 : AB_MAX_ROUNDS;
-    bench_sizes(b, cornell);
-    bench_baked(b, cornell, sz, rounds);
-    bench_formats(b, cornell, sz, rounds);
-    bench_fetch_probes(b, cornell, sz, rounds);
-    if (!b->quick) {
+    if (s & BS_SIZES)
+        bench_sizes(b, cornell);
+    if (s & BS_BAKED)
+        bench_baked(b, cornell, sz, rounds);
+    if (s & BS_FORMATS)
+        bench_formats(b, cornell, sz, rounds);
+    if (s & BS_PROBES)
+        bench_fetch_probes(b, cornell, sz, rounds);
+    if (s & BS_SAMPLES)
         bench_samples(b, cornell);
+    if (s & BS_TRIANGLES)
         bench_triangles(b);
-    }
     free(cornell);
+    if (s & BS_PRESETS)
+        bench_presets(b);
+    if (s & BS_MODES)
+        bench_modes(b);
     cJSON_AddNumberToObject(b->root, "peak_rss_kb", (double)b->peak_rss_kb);
     return b->failed ? RS_ERR : RS_OK;
 }
@@ -1428,7 +1452,9 @@ int bench_main(int argc, char **argv)
     int rc = RS_EXIT_BAD_INPUT;
     if (bench_init(&b, &a) != RS_OK || bench_gen(&b) != RS_OK)
         goto done;
-    if (!a.gen_only && bench_runs(&b) != RS_OK)
+    if (b.sections & BS_SWEEP)
+        bench_gen_sweep(&b);
+    if (b.failed || bench_runs(&b) != RS_OK)
         goto done;
     rs_progress_end(&b.progress);
     rc = bench_write(&b) == RS_OK ? 0 : RS_EXIT_BAD_INPUT;

@@ -303,6 +303,55 @@ void rs_diff_layers(const rs_layer *a, const rs_layer *b, rs_tol_kind kind, rs_t
     }
 }
 
+long rs_diff_covered(const rs_layer *a, const rs_layer *b, const rs_layer *cover, rs_tol tol, rs_metrics *m)
+{
+    assert(a->w == b->w && a->h == b->h && a->w == cover->w && a->h == cover->h);
+    assert(a->channels >= 3 && b->channels >= 3 && cover->channels == 4);
+    const long npix = (long)a->w * a->h;
+    long n = 0;
+    for (long i = 0; i < npix; i++)
+        n += cover->data[i * 4 + 3] > 0.5f;
+    memset(m, 0, sizeof(*m));
+    if (n == 0) {
+        m->psnr = NAN;
+        return 0;
+    }
+    /* the covered rgb values packed into n x 1 layers */
+    rs_layer pa, pb;
+    rs_layer_init(&pa, "color", (int)n, 1, 3, 0);
+    rs_layer_init(&pb, "color", (int)n, 1, 3, 0);
+    for (long i = 0, k = 0; i < npix; i++) {
+        if (!(cover->data[i * 4 + 3] > 0.5f))
+            continue;
+        memcpy(pa.data + k * 3, a->data + i * a->channels, 3 * sizeof(float));
+        memcpy(pb.data + k * 3, b->data + i * b->channels, 3 * sizeof(float));
+        k++;
+    }
+    rs_diff_layers(&pa, &pb, RS_KIND_COLOR, tol, 0, m, NULL);
+    rs_layer_free(&pa);
+    rs_layer_free(&pb);
+    return n;
+}
+
+double rs_diff_share8(const uint8_t *a, const uint8_t *b, int w, int h, int comps, int thresh)
+{
+    const long nv = (long)w * h * comps;
+    if (nv <= 0)
+        return 0;
+    rs_layer la, lb;
+    rs_layer_init(&la, "color", w, h, comps, 0);
+    rs_layer_init(&lb, "color", w, h, comps, 0);
+    for (long i = 0; i < nv; i++) {
+        la.data[i] = a[i];
+        lb.data[i] = b[i];
+    }
+    rs_metrics m; /* a pixel fails where its largest channel difference > THRESH */
+    rs_diff_layers(&la, &lb, RS_KIND_COLOR, (rs_tol){(double)thresh, 0}, 0, &m, NULL);
+    rs_layer_free(&la);
+    rs_layer_free(&lb);
+    return m.fail_frac;
+}
+
 void rs_diff_heat_rgb(const float *err, int w, int h, uint8_t *out)
 {
     for (long i = 0; i < (long)w * h; i++) {

@@ -96,6 +96,19 @@ typedef struct rs_metrics {
 void rs_diff_layers(const rs_layer *a, const rs_layer *b, rs_tol_kind kind, rs_tol tol, double extent,
                     rs_metrics *m, float *err);
 
+/* PSNR over covered pixels: A and B (>= 3 channels) compared on channels
+ * 0..2 at the pixels where COVER's alpha (channel 3 of a 4-channel layer,
+ * e.g. lighting.indirect, a = 1 where the gather ran) is > 0.5, through
+ * rs_diff_layers (kind COLOR, TOL): peak = A's max |rgb| over those pixels,
+ * RMSE over their rgb. All three of one size. Returns the covered pixel
+ * count; with none, *m is zeroed and m->psnr NAN. */
+long rs_diff_covered(const rs_layer *a, const rs_layer *b, const rs_layer *cover, rs_tol tol, rs_metrics *m);
+
+/* The share (0..1) of the pixels of two 8-bit images (W x H x COMPS bytes,
+ * e.g. the PNG previews of lighting.color) whose any channel differs by
+ * more than THRESH; 0 for an empty image. */
+double rs_diff_share8(const uint8_t *a, const uint8_t *b, int w, int h, int comps, int thresh);
+
 /* Position extent: diagonal of the bounding box of the pixels whose alpha
  * (channel 3) > 0.5; 1 when there are none or the layer has < 3 channels. */
 double rs_position_extent(const rs_layer *l);
