@@ -1350,6 +1350,28 @@ static int bench_init(bench_ctx *b, const bench_args *a)
     return RS_OK;
 }
 
+/* The wall time of section BIT, started at T0, into bench.json's
+ * "section_seconds" (bench_write lists them in bench.md). */
+static void section_done(bench_ctx *b, unsigned bit, double t0)
+{
+    cJSON *sj = cJSON_GetObjectItem(b->root, "section_seconds");
+    if (!sj)
+        sj = cJSON_AddObjectToObject(b->root, "section_seconds");
+    for (size_t k = 0; k < RS_COUNT(section_names); k++)
+        if (bit == 1u << k)
+            cJSON_AddNumberToObject(sj, section_names[k], rs_now() - t0);
+}
+
+/* CALL, when b->sections has BIT, timed by section_done. */
+#define RUN_SECTION(b, bit, call)                                                                                \
+    do {                                                                                                         \
+        if ((b)->sections & (bit)) {                                                                             \
+            double t0_ = rs_now();                                                                               \
+            call;                                                                                                \
+            section_done(b, bit, t0_);                                                                           \
+        }                                                                                                        \
+    } while (0)
+
 /* The runs: the dynamic and rgba16f-position variants where a section
  * needs them, then every table of b->sections. */
 static int bench_runs(bench_ctx *b)
@@ -1363,23 +1385,15 @@ static int bench_runs(bench_ctx *b)
     b->runs = cJSON_AddArrayToObject(b->root, "runs");
     char *cornell = scene_path("cornell-box/cornell.ini");
     const int sz = b->quick ? 64 : 512, rounds = b->quick ? 1 : AB_MAX_ROUNDS;
-    if (s & BS_SIZES)
-        bench_sizes(b, cornell);
-    if (s & BS_BAKED)
-        bench_baked(b, cornell, sz, rounds);
-    if (s & BS_FORMATS)
-        bench_formats(b, cornell, sz, rounds);
-    if (s & BS_PROBES)
-        bench_fetch_probes(b, cornell, sz, rounds);
-    if (s & BS_SAMPLES)
-        bench_samples(b, cornell);
-    if (s & BS_TRIANGLES)
-        bench_triangles(b);
+    RUN_SECTION(b, BS_SIZES, bench_sizes(b, cornell));
+    RUN_SECTION(b, BS_BAKED, bench_baked(b, cornell, sz, rounds));
+    RUN_SECTION(b, BS_FORMATS, bench_formats(b, cornell, sz, rounds));
+    RUN_SECTION(b, BS_PROBES, bench_fetch_probes(b, cornell, sz, rounds));
+    RUN_SECTION(b, BS_SAMPLES, bench_samples(b, cornell));
+    RUN_SECTION(b, BS_TRIANGLES, bench_triangles(b));
     free(cornell);
-    if (s & BS_PRESETS)
-        bench_presets(b);
-    if (s & BS_MODES)
-        bench_modes(b);
+    RUN_SECTION(b, BS_PRESETS, bench_presets(b));
+    RUN_SECTION(b, BS_MODES, bench_modes(b));
     cJSON_AddNumberToObject(b->root, "peak_rss_kb", (double)b->peak_rss_kb);
     return b->failed ? RS_ERR : RS_OK;
 }
@@ -1389,6 +1403,13 @@ static int bench_write(bench_ctx *b)
     if (b->devmd.data)
         rs_buf_puts(&b->md, b->devmd.data);
     rs_buf_printf(&b->md, "Peak RSS of any child process: %.1f MiB.\n", b->peak_rss_kb / 1024.0);
+    const cJSON *secs = cJSON_GetObjectItem(b->root, "section_seconds"), *sec;
+    if (secs) {
+        rs_buf_puts(&b->md, "Wall time per section:");
+        cJSON_ArrayForEach(sec, secs)
+            rs_buf_printf(&b->md, "%s %s %.0f s", sec == secs->child ? "" : ",", sec->string, sec->valuedouble);
+        rs_buf_puts(&b->md, ".\n");
+    }
     if (rs_mkdir_p(b->dir) != RS_OK)
         return RS_ERR;
     char *jp = rs_path_join(b->dir, "bench.json"), *mp = rs_path_join(b->dir, "bench.md");
@@ -1450,10 +1471,12 @@ int bench_main(int argc, char **argv)
     memset(&b, 0, sizeof b);
     rs_progress_begin(&b.progress, "bench", "runs", planned_children(&a), a.quiet);
     int rc = RS_EXIT_BAD_INPUT;
+    double t0 = rs_now();
     if (bench_init(&b, &a) != RS_OK || bench_gen(&b) != RS_OK)
         goto done;
-    if (b.sections & BS_SWEEP)
-        bench_gen_sweep(&b);
+    if (b.sections & BS_GEN)
+        section_done(&b, BS_GEN, t0);
+    RUN_SECTION(&b, BS_SWEEP, bench_gen_sweep(&b));
     if (b.failed || bench_runs(&b) != RS_OK)
         goto done;
     rs_progress_end(&b.progress);
