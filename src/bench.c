@@ -1229,7 +1229,7 @@ static int fetch_probe_children(int rounds)
 /* ------------------------------------------------------------ command */
 
 typedef struct bench_args {
-    int quick, quiet;
+    int quick, quiet, gen_only;
     unsigned sections; /* bench_section bits */
     const char *only;  /* --only LIST, checked after the other arguments */
     const char *dir;
@@ -1267,7 +1267,7 @@ static int parse_only(const char *list, unsigned *bits)
 
 static int parse_args(int argc, char **argv, bench_args *a)
 {
-    a->quick = a->quiet = 0;
+    a->quick = a->quiet = a->gen_only = 0;
     a->sections = BS_ALL;
     a->only = NULL;
     a->dir = "build/bench";
@@ -1275,9 +1275,9 @@ static int parse_args(int argc, char **argv, bench_args *a)
         if (!strcmp(argv[i], "--quick"))
             a->quick = 1;
         else if (!strcmp(argv[i], "--gen-only"))
-            a->only = "gen,sweep";
+            a->gen_only = 1, a->only = NULL;
         else if (!strcmp(argv[i], "--only") && i + 1 < argc)
-            a->only = argv[++i];
+            a->only = argv[++i], a->gen_only = 0;
         else if (!strcmp(argv[i], "--quiet"))
             a->quiet = 1;
         else if (!strcmp(argv[i], "-o") && i + 1 < argc)
@@ -1289,6 +1289,8 @@ static int parse_args(int argc, char **argv, bench_args *a)
     }
     if (a->only && parse_only(a->only, &a->sections) != RS_OK)
         return RS_ERR;
+    if (a->gen_only) /* as before --only: the generator, and but for --quick its sweep */
+        a->sections = a->quick ? BS_GEN : BS_GEN | BS_SWEEP;
     if (a->quick) /* no quick form: the sample and triangle sweeps */
         a->sections &= ~(unsigned)(BS_SAMPLES | BS_TRIANGLES);
     return RS_OK;

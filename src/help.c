@@ -73,8 +73,15 @@ static const rs_help_opt ref_opts[] = {
 };
 
 static const rs_help_opt bench_opts[] = {
-    {"--quick", "a short bench: one size (64x64), one round, no sweeps", "off (the full bench, ~7 min)"},
-    {"--gen-only", "time the generator only", "off"},
+    {"--quick",
+     "a short bench: one size (64x64), one round, Cornell box only, rsm.size 128 where a size is set, a 2x2 gen "
+     "sweep, no sample or triangle sweeps",
+     "off (the full bench, ~25 min)"},
+    {"--gen-only", "time the generator only (gen and, but with --quick, sweep)", "off"},
+    {"--only LIST",
+     "run only these sections, comma-separated: gen, sweep, sizes, baked, formats, probes, samples, triangles, "
+     "presets, modes",
+     "every section"},
     {"-o DIR", "where bench.json and bench.md go", "build/bench"},
     {"--quiet", "no progress line on a terminal", "off"},
     {"-h, --help", "print this help", ""},
@@ -147,9 +154,10 @@ static const help_cmd cmds[] = {
      "Recomputes ssao, blur and lighting on the CPU from RUN's own inputs and compares;\n"
      "exit 1 when a pass is over tolerance.",
      "check a run's shaders against a CPU reference", OPTS(ref_opts)},
-    {"bench", "rsmc bench [--quick] [--gen-only] [--quiet] [-o DIR]",
-     "rsmc bench [--quick] [--gen-only] [--quiet] [-o DIR]",
-     "Times the generator and every pass per backend, image size, sample and triangle count;\n"
+    {"bench", "rsmc bench [--quick] [--gen-only | --only LIST] [--quiet] [-o DIR]",
+     "rsmc bench [--quick] [--gen-only | --only LIST] [--quiet] [-o DIR]",
+     "Times the generator and every pass per backend, image size, sample and triangle count,\n"
+     "--preset seed vs fast, --mode baked vs spec vs dynamic and the gen sweep in both modes;\n"
      "writes DIR/bench.json and DIR/bench.md.",
      "time the generator and every pass", OPTS(bench_opts)},
     {"truth", "rsmc truth RUN [-o DIR] [--spp N] [--seed S] [--no-visibility]",

@@ -415,6 +415,66 @@ static void diff_follows_run_pass_order(void **state)
     free(out);
 }
 
+/* PSNR over covered pixels (bench's seed vs fast table): only the pixels
+ * whose cover alpha is 1 count, only their rgb, and the peak is A's max
+ * over them. */
+static void covered_psnr(void **state)
+{
+    (void)state;
+    rs_layer a, b, cover;
+    rs_layer_init(&a, "indirect", 4, 2, 4, 0);
+    rs_layer_init(&b, "indirect", 4, 2, 4, 0);
+    rs_layer_init(&cover, "indirect", 4, 2, 4, 0);
+    for (int i = 0; i < 8; i++) {
+        for (int c = 0; c < 3; c++)
+            a.data[i * 4 + c] = b.data[i * 4 + c] = 0.1f * (float)(c + 1);
+        a.data[i * 4 + 3] = 1.0f;
+        b.data[i * 4 + 3] = 0.0f;                 /* alpha differs: not compared */
+        cover.data[i * 4 + 3] = i % 2 ? 1.0f : 0; /* pixels 1, 3, 5, 7 covered */
+    }
+    a.data[0 * 4 + 0] = 50.0f; /* the largest value, uncovered: not the peak */
+    b.data[2 * 4 + 1] = 9.0f;  /* an uncovered difference: ignored */
+    a.data[3 * 4 + 2] = 0.8f;  /* the peak over the covered pixels */
+    b.data[3 * 4 + 2] = 0.5f;  /* differences 0.3 and 0.1 */
+    b.data[5 * 4 + 0] = 0.2f;
+    rs_metrics m;
+    long n = rs_diff_covered(&a, &b, &cover, (rs_tol){0.01, 0}, &m);
+    assert_int_equal(n, 4);
+    assert_int_equal(m.n_pix, 4);
+    double rmse = sqrt((0.3 * 0.3 + 0.1 * 0.1) / 12.0);
+    assert_true(fabs(m.peak - 0.8) < 1e-6);
+    assert_true(fabs(m.rmse - rmse) < 1e-6);
+    assert_true(fabs(m.psnr - 20.0 * log10(0.8 / rmse)) < 1e-4);
+    assert_false(m.identical);
+    /* identical over the covered pixels (the differences lie outside them) */
+    b.data[3 * 4 + 2] = 0.8f;
+    b.data[5 * 4 + 0] = 0.1f;
+    assert_int_equal(rs_diff_covered(&a, &b, &cover, (rs_tol){0.01, 0}, &m), 4);
+    assert_true(m.identical && isinf(m.psnr));
+    /* nothing covered: no pixel, PSNR NAN */
+    memset(cover.data, 0, 8 * 4 * sizeof(float));
+    assert_int_equal(rs_diff_covered(&a, &b, &cover, (rs_tol){0.01, 0}, &m), 0);
+    assert_true(isnan(m.psnr));
+    rs_layer_free(&a);
+    rs_layer_free(&b);
+    rs_layer_free(&cover);
+}
+
+/* The share of 8-bit pixels whose any channel differs by more than 8. */
+static void share_8bit(void **state)
+{
+    (void)state;
+    /* 4 RGB pixels: same; +8 on R (not over); +9 on G; -200 on B */
+    const uint8_t a[12] = {10, 20, 30, 10, 20, 30, 10, 20, 30, 10, 20, 230};
+    const uint8_t b[12] = {10, 20, 30, 18, 20, 30, 10, 29, 30, 10, 20, 30};
+    assert_true(fabs(rs_diff_share8(a, b, 4, 1, 3, 8) - 0.5) < 1e-12);
+    assert_true(fabs(rs_diff_share8(a, b, 2, 2, 3, 8) - 0.5) < 1e-12);
+    assert_true(fabs(rs_diff_share8(a, b, 4, 1, 3, 7) - 0.75) < 1e-12);
+    assert_true(rs_diff_share8(a, a, 4, 1, 3, 8) == 0.0);
+    assert_true(rs_diff_share8(a, b, 3, 1, 4, 0) == 1.0); /* as RGBA: 3 pixels, each differs */
+    assert_true(rs_diff_share8(a, b, 0, 0, 3, 8) == 0.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -422,6 +482,8 @@ int main(void)
         cmocka_unit_test(single_pixel_is_worst),
         cmocka_unit_test(normal_angle_metric),
         cmocka_unit_test(position_relative_to_extent),
+        cmocka_unit_test(covered_psnr),
+        cmocka_unit_test(share_8bit),
         cmocka_unit_test_setup_teardown(tolerance_ini, setup_tmp, teardown_tmp),
         cmocka_unit_test_setup_teardown(diff_command, setup_tmp, teardown_tmp),
         cmocka_unit_test_setup_teardown(diff_follows_run_pass_order, setup_tmp, teardown_tmp),

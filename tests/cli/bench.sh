@@ -72,6 +72,110 @@ for be in ("gl", "vk"):
 PY
 check "bench leaves no work folder" test ! -e "$T/b/work" -a ! -e "$T/b.work"
 
+# The tables of issues 12 and 14 (src/bench_tab.c), in their --quick form:
+# Cornell box only, 64x64, rsm.size 128, one round, a 2x2 gen sweep.
+check "bench.md: the presets, modes and sweep tables, each with its command" python3 - "$T/b/bench.md" <<'PY'
+import sys
+md = open(sys.argv[1]).read()
+for head, cmd in [
+    ("## --preset seed vs --preset fast (issue 12 item 6)",
+     "`rsmc gen --preset seed|fast --set rsm.size=128 -o X; rsmc run --shaders X --backend gl|vk SCENE -W 64 -H 64 --frames 3`"),
+    ("## --mode baked vs spec vs dynamic, per pass (issue 14 item 5)",
+     "`rsmc gen --preset seed --set rsm.size=128 --mode baked|spec|dynamic -o X; rsmc run --shaders X --backend vk|gl-spirv SCENE -W 64 -H 64 --frames 3`"),
+    ("## gen --sweep, 4 variants, --mode baked vs spec (issue 14 item 3)",
+     "`rsmc gen --preset seed --no-cache --sweep rsm.samples=64,100 --sweep ssao.kernel=16,32 --mode baked|spec -o X`"),
+]:
+    assert head in md, head
+    assert cmd in md.split(head, 1)[1].split("\n## ", 1)[0], cmd
+for row in ["| cornell, gl, fast |", "| cornell, vk, seed |", "| cornell, gl-spirv, spec |", "| cornell, vk, dynamic |",
+            "| baked/spec (goal >= 5x) |", "| cornell, gl-spirv | lighting |"]:
+    assert row in md, row
+assert "met)" in md
+assert "Wall time per section: gen " in md
+PY
+check "bench.json: seed vs fast times, ratios, PSNR and shares" python3 - "$T/sh/manifest.json" "$T/b/bench.json" <<'PY'
+import json, math, sys
+passes = [p["name"] for p in json.load(open(sys.argv[1]))["passes"]]
+j = json.load(open(sys.argv[2]))
+sf = j["seed_vs_fast"]
+assert (sf["size"], sf["rsm_size"], sf["frames"], sf["rounds"]) == (64, 128, 3, 1), sf
+g = sf["goals"]
+assert [(r["scene"], r["backend"]) for r in sf["rows"]] == [("cornell", "gl"), ("cornell", "vk")], sf["rows"]
+for r in sf["rows"]:
+    for v in ("seed", "fast"):
+        assert list(r[v]["pass_ms_median"]) == passes, r[v]
+        assert all(t > 0 for t in r[v]["pass_ms_median"].values()) and r[v]["frame_ms"] > 0, r[v]
+        assert abs(r[v]["frame_ms"] - sum(r[v]["pass_ms_median"].values())) < 1e-6, r[v]
+    ratio = r["fast"]["frame_ms"] / r["seed"]["frame_ms"]
+    assert abs(r["fast_over_seed"] - ratio) < 1e-9 * ratio, (r["fast_over_seed"], ratio)
+    for k in ("psnr_indirect_db", "psnr_color_db"):
+        assert isinstance(r[k], float) and math.isfinite(r[k]), (k, r[k])
+    assert 0 <= r["share_8bit_over"] <= 1 and 0 <= r["regathered"] <= 1, r
+    assert 0 < r["covered_pixels"] <= 64 * 64, r
+    m = r["goals_met"]
+    assert m == {"fast_over_seed": ratio <= g["fast_over_seed_max"],
+                 "psnr_indirect": r["psnr_indirect_db"] >= g["psnr_indirect_min_db"],
+                 "psnr_color": r["psnr_color_db"] >= g["psnr_color_min_db"],
+                 "share_8bit": r["share_8bit_over"] <= g["share_8bit_max"]}, (m, r)
+assert g == {"fast_over_seed_max": 0.45, "psnr_indirect_min_db": 38, "psnr_color_min_db": 45,
+             "share_8bit_max": 0.001, "share_8bit_threshold": 8}, g
+PY
+check "bench.json: baked vs spec vs dynamic rows and ratios on the final pass" python3 - "$T/sh/manifest.json" "$T/b/bench.json" <<'PY'
+import json, sys
+passes = [p["name"] for p in json.load(open(sys.argv[1]))["passes"]]
+md = json.load(open(sys.argv[2]))["modes"]
+assert (md["size"], md["rsm_size"], md["frames"], md["rounds"]) == (64, 128, 3, 1), md
+rows = {(r["scene"], r["backend"], r["variant"]): r for r in md["rows"]}
+assert sorted(rows) == sorted(("cornell", b, m) for b in ("vk", "gl-spirv") for m in ("baked", "spec", "dynamic")), rows
+for r in md["rows"]:
+    assert list(r["pass_ms_median"]) == passes and all(t > 0 for t in r["pass_ms_median"].values()), r
+    assert r["frame_ms"] > 0, r
+assert [(e["scene"], e["backend"]) for e in md["ratios"]] == [("cornell", "vk"), ("cornell", "gl-spirv")], md["ratios"]
+for e in md["ratios"]:
+    assert e["pass"] == passes[-1], e
+    for m in ("baked", "spec", "dynamic"):
+        assert e[m + "_ms"] == rows[(e["scene"], e["backend"], m)]["pass_ms_median"][e["pass"]], (m, e)
+        assert e[m + "_ms"] > 0, e
+    assert abs(e["dynamic_over_baked"] - e["dynamic_ms"] / e["baked_ms"]) < 1e-9, e
+    assert abs(e["spec_over_baked"] - e["spec_ms"] / e["baked_ms"]) < 1e-9, e
+    assert e["goal_dynamic_met"] == (e["dynamic_over_baked"] >= md["goal_dynamic_over_baked_min"] == 1.3), e
+    assert e["goal_spec_met"] == (e["spec_over_baked"] <= md["goal_spec_over_baked_max"] == 1.05), e
+PY
+check "bench.json: the gen sweep, baked vs spec, wall and CPU" python3 - "$T/b/bench.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+s = j["gen_sweep"]
+assert s["variants"] == 4 and s["rounds"] == 1, s
+for m in ("baked", "spec"):
+    assert s[m]["wall_s"] > 0 and s[m]["cpu_s"] > 0, s
+for k in ("wall", "cpu"):
+    q = s["baked"][k + "_s"] / s["spec"][k + "_s"]
+    assert abs(s["baked_over_spec_" + k] - q) < 1e-9 * q, (k, s)
+    assert s["goal_met_" + k] == (q >= s["goal_min"] == 5), s
+assert s["baseline_s"] > 0, s  # the generator section ran and timed the baseline
+assert set(j["section_seconds"]) == {"gen", "sweep", "sizes", "baked", "formats", "probes", "presets", "modes"}, j
+assert all(v > 0 for v in j["section_seconds"].values()), j["section_seconds"]
+PY
+# --only runs just the sections named (the seed variant is generated either way)
+check_exit "bench --quick --only presets,sweep exits 0" 0 "$RSMC" bench --quick --only presets,sweep -o "$T/bo"
+check "--only presets,sweep: just those two tables" python3 - "$T/bo/bench.json" "$T/bo/bench.md" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+md = open(sys.argv[2]).read()
+assert set(j["section_seconds"]) == {"sweep", "presets"}, j["section_seconds"]
+assert "seed_vs_fast" in j and "gen_sweep" in j and j["runs"] == [], j.keys()
+for k in ("generator", "modes", "baked_vs_dynamic", "attachment_formats", "fetch_probes", "fit_pixels"):
+    assert k not in j, k
+assert j["gen_sweep"]["baseline_s"] == -1, j["gen_sweep"]
+assert md.count("\n## ") == 2 and "## --preset seed vs --preset fast" in md and "## gen --sweep" in md, md
+PY
+check_err "bench --only with an unknown name: one line naming it and the known ones" \
+    "bench: --only: unknown section 'bogus' \(known: gen, sweep, sizes, baked, formats, probes, samples, triangles, presets, modes\)" \
+    "$RSMC" bench --quick --only presets,bogus -o "$T/bb"
+check "bench --only bogus: no output folder" test ! -e "$T/bb" -a ! -e "$T/bb.work"
+check_err "bench --only with an empty name: one line" "bench: --only: unknown section '' \(known: gen," \
+    "$RSMC" bench --only modes, -o "$T/bb"
+
 # A failed child ends the bench (a table of nan would be a lie): exit 2, one
 # line naming the command and its first error line, the log it names exists,
 # and no output folder at all. Vulkan without a driver fails the vk runs
