@@ -61,7 +61,8 @@ static const bench_measure measures[] = {
     {M_TRIANGLES, "triangles", NULL, {0}},
 };
 enum { SWEEP_VALS = 4, N_MEASURES = (int)RS_COUNT(measures) };
-_Static_assert((int)N_MEASURES == (int)BENCH_N_MEASURES, "bench.h: BENCH_N_MEASURES is the count of measures");
+_Static_assert((int)N_MEASURES == (int)BENCH_N_MEASURES,
+               "bench.h: BENCH_N_MEASURES is the count of measures");
 
 /* ---------------------------------------------------------------- children */
 
@@ -524,8 +525,8 @@ static void md_note_row(bench_ctx *b, const char *text, const char *at, const ch
     rs_buf_puts(&b->md, " |\n");
 }
 
-cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend, const char *scene,
-                             int size, const char *variant)
+cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend, const char *scene, int size,
+                      const char *variant)
 {
     cJSON *e = cJSON_CreateObject();
     cJSON_AddStringToObject(e, "backend", backend);
@@ -1236,8 +1237,8 @@ typedef struct bench_args {
 } bench_args;
 
 /* The --only names of the sections, in bench_section bit order. */
-static const char *const section_names[] = {"gen",     "sweep",   "sizes",     "baked",   "formats",
-                                            "probes",  "samples", "triangles", "presets", "modes"};
+static const char *const section_names[] = {"gen",    "sweep",   "sizes",     "baked",   "formats",
+                                            "probes", "samples", "triangles", "presets", "modes"};
 _Static_assert(RS_COUNT(section_names) == 10 && (BS_ALL >> 9) == 1, "one name per bench_section bit");
 
 /* --only LIST: comma-separated section names into *bits; an unknown or
@@ -1248,7 +1249,8 @@ static int parse_only(const char *list, unsigned *bits)
     for (const char *q = list;;) {
         size_t n = strcspn(q, ",");
         size_t k = 0;
-        while (k < RS_COUNT(section_names) && !(strlen(section_names[k]) == n && !strncmp(q, section_names[k], n)))
+        while (k < RS_COUNT(section_names) &&
+               !(strlen(section_names[k]) == n && !strncmp(q, section_names[k], n)))
             k++;
         if (k == RS_COUNT(section_names)) {
             rs_buf known = {0};
@@ -1274,11 +1276,13 @@ static int parse_args(int argc, char **argv, bench_args *a)
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--quick"))
             a->quick = 1;
-        else if (!strcmp(argv[i], "--gen-only"))
-            a->gen_only = 1, a->only = NULL;
-        else if (!strcmp(argv[i], "--only") && i + 1 < argc)
-            a->only = argv[++i], a->gen_only = 0;
-        else if (!strcmp(argv[i], "--quiet"))
+        else if (!strcmp(argv[i], "--gen-only")) {
+            a->gen_only = 1; /* the later of --gen-only and --only wins */
+            a->only = NULL;
+        } else if (!strcmp(argv[i], "--only") && i + 1 < argc) {
+            a->only = argv[++i];
+            a->gen_only = 0;
+        } else if (!strcmp(argv[i], "--quiet"))
             a->quiet = 1;
         else if (!strcmp(argv[i], "-o") && i + 1 < argc)
             a->dir = argv[++i];
@@ -1365,13 +1369,13 @@ static void section_done(bench_ctx *b, unsigned bit, double t0)
 }
 
 /* CALL, when b->sections has BIT, timed by section_done. */
-#define RUN_SECTION(b, bit, call)                                                                                \
-    do {                                                                                                         \
-        if ((b)->sections & (bit)) {                                                                             \
-            double t0_ = rs_now();                                                                               \
-            call;                                                                                                \
-            section_done(b, bit, t0_);                                                                           \
-        }                                                                                                        \
+#define RUN_SECTION(b, bit, call)                                                                            \
+    do {                                                                                                     \
+        if ((b)->sections & (bit)) {                                                                         \
+            double t0_ = rs_now();                                                                           \
+            call;                                                                                            \
+            section_done(b, bit, t0_);                                                                       \
+        }                                                                                                    \
     } while (0)
 
 /* The runs: the dynamic and rgba16f-position variants where a section
@@ -1409,7 +1413,10 @@ static int bench_write(bench_ctx *b)
     if (secs) {
         rs_buf_puts(&b->md, "Wall time per section:");
         cJSON_ArrayForEach(sec, secs)
-            rs_buf_printf(&b->md, "%s %s %.0f s", sec == secs->child ? "" : ",", sec->string, sec->valuedouble);
+        {
+            rs_buf_printf(&b->md, "%s %s %.0f s", sec == secs->child ? "" : ",", sec->string,
+                          sec->valuedouble);
+        }
         rs_buf_puts(&b->md, ".\n");
     }
     if (rs_mkdir_p(b->dir) != RS_OK)

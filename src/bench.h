@@ -77,9 +77,9 @@ cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend,
 char *scene_path(const char *name); /* a bundled scene wherever rsmc runs from */
 
 /* ---- src/bench_tab.c ---- */
-void bench_gen_sweep(bench_ctx *b);  /* BS_SWEEP */
-void bench_presets(bench_ctx *b);    /* BS_PRESETS */
-void bench_modes(bench_ctx *b);      /* BS_MODES */
+void bench_gen_sweep(bench_ctx *b);                   /* BS_SWEEP */
+void bench_presets(bench_ctx *b);                     /* BS_PRESETS */
+void bench_modes(bench_ctx *b);                       /* BS_MODES */
 int bench_tab_children(int quick, unsigned sections); /* the rsmc children of the three */
 
 #endif

@@ -26,15 +26,15 @@
 #include "paths.h"
 
 /* The issues' goals. */
-#define GOAL_FAST_RATIO 0.45  /* fast/seed frame time, at most */
-#define GOAL_PSNR_IND 38.0    /* dB, lighting.indirect over covered pixels, at least */
-#define GOAL_PSNR_COLOR 45.0  /* dB, lighting.color over the same pixels, at least */
-#define GOAL_SHARE8 0.001     /* share of 8-bit pixels changed by > 8, at most */
-#define GOAL_DYN_RATIO 1.3    /* dynamic/baked on the final pass, at least */
-#define GOAL_SPEC_RATIO 1.05  /* spec/baked on the final pass, at most */
-#define GOAL_SWEEP_RATIO 5.0  /* baked/spec sweep time, at least */
-#define SHARE8_THRESH 8       /* an 8-bit channel differing by more than this */
-#define TAB_FRAMES 3          /* --frames of every run of these tables */
+#define GOAL_FAST_RATIO 0.45 /* fast/seed frame time, at most */
+#define GOAL_PSNR_IND 38.0   /* dB, lighting.indirect over covered pixels, at least */
+#define GOAL_PSNR_COLOR 45.0 /* dB, lighting.color over the same pixels, at least */
+#define GOAL_SHARE8 0.001    /* share of 8-bit pixels changed by > 8, at most */
+#define GOAL_DYN_RATIO 1.3   /* dynamic/baked on the final pass, at least */
+#define GOAL_SPEC_RATIO 1.05 /* spec/baked on the final pass, at most */
+#define GOAL_SWEEP_RATIO 5.0 /* baked/spec sweep time, at least */
+#define SHARE8_THRESH 8      /* an 8-bit channel differing by more than this */
+#define TAB_FRAMES 3         /* --frames of every run of these tables */
 #define TAB_MAX_SCENES 8
 /* A scene INI of the scenes folder takes part when its model file is at most this big: the
  * larger models (bunny-144k 14 MB, conference 27 MB) would take the presets
@@ -118,8 +118,8 @@ static int tab_scenes(int quick, char **paths, rs_buf *why)
         const char *base = rs_basename(inis[i]);
         if (!model || stat(model, &st) != 0) {
             if (why)
-                rs_buf_printf(why, "%s%s (its model is not there: RSMC_SCENES=%s)", why->len ? "; " : "", base,
-                              getenv("RSMC_SCENES") ? getenv("RSMC_SCENES") : "(unset)");
+                rs_buf_printf(why, "%s%s (its model is not there: RSMC_SCENES=%s)", why->len ? "; " : "",
+                              base, getenv("RSMC_SCENES") ? getenv("RSMC_SCENES") : "(unset)");
         } else if (st.st_size > TAB_MODEL_MAX_BYTES || n == TAB_MAX_SCENES) {
             if (why)
                 rs_buf_printf(why, "%s%s (model %.1f MB > %ld MB: time)", why->len ? "; " : "", base,
@@ -177,8 +177,8 @@ static void sweep_json(bench_ctx *b, const char *const sw[2], int variants, int 
 {
     cJSON *j = cJSON_AddObjectToObject(b->root, "gen_sweep");
     char cmd[256];
-    snprintf(cmd, sizeof cmd, "rsmc gen --preset seed --no-cache --sweep %s --sweep %s --mode baked|spec -o X",
-             sw[0], sw[1]);
+    snprintf(cmd, sizeof cmd,
+             "rsmc gen --preset seed --no-cache --sweep %s --sweep %s --mode baked|spec -o X", sw[0], sw[1]);
     cJSON_AddStringToObject(j, "command", cmd);
     cJSON_AddNumberToObject(j, "variants", variants);
     cJSON_AddNumberToObject(j, "rounds", rounds);
@@ -220,19 +220,20 @@ void bench_gen_sweep(bench_ctx *b)
     for (int m = 0; m < 2; m++)
         for (int c = 0; c < 2; c++)
             med[m][c] = median(t[m][c], rounds);
-    rs_buf_printf(&b->md,
-                  "## gen --sweep, %d variants, --mode baked vs spec (issue 14 item 3)\n\n"
-                  "`rsmc gen --preset seed --no-cache --sweep %s --sweep %s --mode baked|spec -o X`; "
-                  "%d alternating round(s), medians; CPU = user + sys of the gen process (wait4)\n\n"
-                  "| mode | wall s | CPU s |\n|---|---:|---:|\n| baked | %.3f | %.3f |\n| spec | %.3f | %.3f |\n",
-                  variants, sw[0], sw[1], rounds, med[0][0], med[0][1], med[1][0], med[1][1]);
+    rs_buf_printf(
+        &b->md,
+        "## gen --sweep, %d variants, --mode baked vs spec (issue 14 item 3)\n\n"
+        "`rsmc gen --preset seed --no-cache --sweep %s --sweep %s --mode baked|spec -o X`; "
+        "%d alternating round(s), medians; CPU = user + sys of the gen process (wait4)\n\n"
+        "| mode | wall s | CPU s |\n|---|---:|---:|\n| baked | %.3f | %.3f |\n| spec | %.3f | %.3f |\n",
+        variants, sw[0], sw[1], rounds, med[0][0], med[0][1], med[1][0], med[1][1]);
     double rw = med[0][0] / med[1][0], rc = med[0][1] / med[1][1];
     rs_buf_printf(&b->md, "| baked/spec (goal >= %.0fx) | %.2fx (%s) | %.2fx (%s) |\n", GOAL_SWEEP_RATIO, rw,
                   mark(rw >= GOAL_SWEEP_RATIO), rc, mark(rc >= GOAL_SWEEP_RATIO));
     if (b->base_stage_s >= 0)
-        rs_buf_printf(&b->md,
-                      "| baseline for %d variants (%d x the seed variant's glslangValidator time) | %.3f | |\n",
-                      variants, variants, b->base_stage_s * variants);
+        rs_buf_printf(
+            &b->md, "| baseline for %d variants (%d x the seed variant's glslangValidator time) | %.3f | |\n",
+            variants, variants, b->base_stage_s * variants);
     rs_buf_puts(&b->md, "\n");
     sweep_json(b, sw, variants, rounds, med);
 }
@@ -240,11 +241,11 @@ void bench_gen_sweep(bench_ctx *b)
 /* ------------------------------------------------------------ presets */
 
 typedef struct preset_metrics {
-    long covered;          /* pixels where the seed's lighting.indirect a > 0.5 */
-    double psnr_ind;       /* dB over those pixels */
-    double psnr_color;     /* dB over those pixels */
-    double share8;         /* of the 8-bit lighting.color previews, > SHARE8_THRESH */
-    double regathered;     /* mean of the fast run's lighting.regather */
+    long covered;      /* pixels where the seed's lighting.indirect a > 0.5 */
+    double psnr_ind;   /* dB over those pixels */
+    double psnr_color; /* dB over those pixels */
+    double share8;     /* of the 8-bit lighting.color previews, > SHARE8_THRESH */
+    double regathered; /* mean of the fast run's lighting.regather */
 } preset_metrics;
 
 /* The final pass's EXR of run folder DIR, its layers into *ls; RS_ERR with
@@ -270,7 +271,8 @@ static int read_final(bench_ctx *b, const char *dir, const char *const *need, rs
 static double preview_share8(bench_ctx *b, const char *dir_a, const char *dir_b)
 {
     const char *pass = b->passes[b->n_passes - 1];
-    char *pa = rs_sprintf("%s/png/%s.color.png", dir_a, pass), *pb = rs_sprintf("%s/png/%s.color.png", dir_b, pass);
+    char *pa = rs_sprintf("%s/png/%s.color.png", dir_a, pass),
+         *pb = rs_sprintf("%s/png/%s.color.png", dir_b, pass);
     int wa, ha, ca, wb, hb, cb;
     uint8_t *a = NULL, *bb = NULL;
     double share = NAN;
@@ -394,8 +396,8 @@ static void md_preset_rows(bench_ctx *b, const char *label, const char *be, cons
 /* ROUNDS alternating seed / fast runs of one scene on backend BE (folders
  * kept), the metrics of the two runs with the median frame, one table row
  * each and a JSON entry into ARR. */
-static void preset_pair(bench_ctx *b, char *const sh[2], const char *scene, const char *be, int size, int rounds,
-                        cJSON *arr)
+static void preset_pair(bench_ctx *b, char *const sh[2], const char *scene, const char *be, int size,
+                        int rounds, cJSON *arr)
 {
     cJSON *runs[2][AB_MAX_ROUNDS] = {{0}};
     char label[64], tags[2][AB_MAX_ROUNDS][128];
@@ -507,19 +509,20 @@ static cJSON *median_of_runs(const bench_ctx *b, cJSON *const *runs, int n)
         cJSON_AddItemToArray(ps, p);
     }
     if (n && runs[0])
-        cJSON_AddItemToObject(out, "triangles", cJSON_Duplicate(cJSON_GetObjectItem(runs[0], "triangles"), 1));
+        cJSON_AddItemToObject(out, "triangles",
+                              cJSON_Duplicate(cJSON_GetObjectItem(runs[0], "triangles"), 1));
     return out;
 }
 
 /* dynamic/baked and spec/baked on the final pass, as a row of RATIOS (md)
  * and an entry of ARR. */
-static void mode_ratios(const bench_ctx *b, cJSON *const med[3], const char *label, const char *be, rs_buf *ratios,
-                        cJSON *arr)
+static void mode_ratios(const bench_ctx *b, cJSON *const med[3], const char *label, const char *be,
+                        rs_buf *ratios, cJSON *arr)
 {
     const char *pass = b->passes[b->n_passes - 1];
     double base = pass_ms(med[0], pass), rs = pass_ms(med[1], pass) / base, rd = pass_ms(med[2], pass) / base;
-    rs_buf_printf(ratios, "| %s, %s | %s | %.3f | %.3f | %.2fx (%s) | %.3f | %.2fx (%s) |\n", label, be, pass, base,
-                  pass_ms(med[2], pass), rd, mark(rd >= GOAL_DYN_RATIO), pass_ms(med[1], pass), rs,
+    rs_buf_printf(ratios, "| %s, %s | %s | %.3f | %.3f | %.2fx (%s) | %.3f | %.2fx (%s) |\n", label, be, pass,
+                  base, pass_ms(med[2], pass), rd, mark(rd >= GOAL_DYN_RATIO), pass_ms(med[1], pass), rs,
                   mark(rs <= GOAL_SPEC_RATIO));
     cJSON *e = cJSON_CreateObject();
     cJSON_AddStringToObject(e, "scene", label);
@@ -539,8 +542,8 @@ static void mode_ratios(const bench_ctx *b, cJSON *const med[3], const char *lab
 
 /* ROUNDS rounds of the three modes alternating on one scene and backend;
  * per-pass medians as rows, the ratios into RATIOS and J. */
-static void mode_scene(bench_ctx *b, char *const sh[3], const char *scene, const char *be, int size, int rounds,
-                       rs_buf *ratios, cJSON *j)
+static void mode_scene(bench_ctx *b, char *const sh[3], const char *scene, const char *be, int size,
+                       int rounds, rs_buf *ratios, cJSON *j)
 {
     cJSON *runs[3][AB_MAX_ROUNDS] = {{0}}, *med[3];
     char label[64];
@@ -557,8 +560,8 @@ static void mode_scene(bench_ctx *b, char *const sh[3], const char *scene, const
             char row[128];
             snprintf(row, sizeof row, "%s, %s, %s", label, be, mode_names[m]);
             md_run_row(b, row, med[m]);
-            cJSON_AddItemToArray(cJSON_GetObjectItem(j, "rows"), json_run_entry(b, med[m], be, label, size,
-                                                                                mode_names[m]));
+            cJSON_AddItemToArray(cJSON_GetObjectItem(j, "rows"),
+                                 json_run_entry(b, med[m], be, label, size, mode_names[m]));
         }
     }
     if (!b->failed)
@@ -606,13 +609,17 @@ void bench_modes(bench_ctx *b)
     rs_buf why = {0}, ratios = {0};
     int ns = tab_scenes(b->quick, scenes, &why);
     cJSON *j = modes_json_head(b, size, rsm, rounds);
-    rs_buf_printf(&b->md,
-                  "## --mode baked vs spec vs dynamic, per pass (issue 14 item 5)\n\n"
-                  "`rsmc gen --preset seed --set rsm.size=%d --mode baked|spec|dynamic -o X; rsmc run --shaders X "
-                  "--backend vk|gl-spirv SCENE -W %d -H %d --frames %d`; %d round(s) with the three modes "
-                  "alternating, the median per pass (frame = their sum). No gl: it takes no spec manifest. "
-                  "Scenes left out: %s.\n\n",
-                  rsm, size, size, TAB_FRAMES, rounds, b->quick ? "all but cornell (--quick)" : why.data ? why.data : "none");
+    rs_buf_printf(
+        &b->md,
+        "## --mode baked vs spec vs dynamic, per pass (issue 14 item 5)\n\n"
+        "`rsmc gen --preset seed --set rsm.size=%d --mode baked|spec|dynamic -o X; rsmc run --shaders X "
+        "--backend vk|gl-spirv SCENE -W %d -H %d --frames %d`; %d round(s) with the three modes "
+        "alternating, the median per pass (frame = their sum). No gl: it takes no spec manifest. "
+        "Scenes left out: %s.\n\n",
+        rsm, size, size, TAB_FRAMES, rounds,
+        b->quick   ? "all but cornell (--quick)"
+        : why.data ? why.data
+                   : "none");
     md_run_header(b, "scene, backend, mode");
     const int frames = b->frames;
     b->frames = TAB_FRAMES;
@@ -621,10 +628,11 @@ void bench_modes(bench_ctx *b)
         for (int be = 0; be < 2 && !b->failed; be++)
             mode_scene(b, sh, scenes[s], bes[be], size, rounds, &ratios, j);
     b->frames = frames;
-    rs_buf_printf(&b->md,
-                  "\n| scene, backend | pass | baked ms | dynamic ms | dynamic/baked (goal >= %.1fx) | spec ms | "
-                  "spec/baked (goal <= %.2fx) |\n|---|---|---:|---:|---:|---:|---:|\n%s\n",
-                  GOAL_DYN_RATIO, GOAL_SPEC_RATIO, ratios.data ? ratios.data : "");
+    rs_buf_printf(
+        &b->md,
+        "\n| scene, backend | pass | baked ms | dynamic ms | dynamic/baked (goal >= %.1fx) | spec ms | "
+        "spec/baked (goal <= %.2fx) |\n|---|---|---:|---:|---:|---:|---:|\n%s\n",
+        GOAL_DYN_RATIO, GOAL_SPEC_RATIO, ratios.data ? ratios.data : "");
     free_scenes(scenes, ns);
     rs_buf_free(&why);
     rs_buf_free(&ratios);
