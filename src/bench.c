@@ -10,6 +10,10 @@
  * The per-pass tables have one column per pass of the manifest the bench
  * generated (a pass added to the templates shows up with no change here);
  * the figures about particular passes are named in `measures` below.
+ * The tables that issues 12 and 14 ask for (seed vs fast preset, baked vs
+ * spec vs dynamic, the gen sweep in baked vs spec mode) are in
+ * src/bench_tab.c; what the two files share is in src/bench.h. --only
+ * LIST runs some sections (bench_section) of the bench.
  * Writes DIR/bench.json and DIR/bench.md and prints where they are.
  */
 #define _GNU_SOURCE

@@ -120,7 +120,10 @@ static int tab_scenes(int quick, char **paths, rs_buf *why)
             if (why)
                 rs_buf_printf(why, "%s%s (its model is not there: RSMC_SCENES=%s)", why->len ? "; " : "",
                               base, getenv("RSMC_SCENES") ? getenv("RSMC_SCENES") : "(unset)");
-        } else if (st.st_size > TAB_MODEL_MAX_BYTES || n == TAB_MAX_SCENES) {
+        } else if (n == TAB_MAX_SCENES) {
+            if (why)
+                rs_buf_printf(why, "%s%s (more than %d scenes)", why->len ? "; " : "", base, TAB_MAX_SCENES);
+        } else if (st.st_size > TAB_MODEL_MAX_BYTES) {
             if (why)
                 rs_buf_printf(why, "%s%s (model %.1f MB > %ld MB: time)", why->len ? "; " : "", base,
                               st.st_size / 1048576.0, TAB_MODEL_MAX_BYTES >> 20);

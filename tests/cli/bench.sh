@@ -156,8 +156,16 @@ assert s["baseline_s"] > 0, s  # the generator section ran and timed the baselin
 assert set(j["section_seconds"]) == {"gen", "sweep", "sizes", "baked", "formats", "probes", "presets", "modes"}, j
 assert all(v > 0 for v in j["section_seconds"].values()), j["section_seconds"]
 PY
-# --only runs just the sections named (the seed variant is generated either way)
-check_exit "bench --quick --only presets,sweep exits 0" 0 "$RSMC" bench --quick --only presets,sweep -o "$T/bo"
+# --only runs just the sections named (the seed variant is generated either
+# way); on a terminal its progress line counts what runs: the seed variant,
+# 2 sweeps, 2 preset variants and gl + vk x seed + fast = 9 children
+if command -v script >/dev/null; then
+    script -qec "$(printf '%q ' "$RSMC" bench --quick --only presets,sweep -o "$T/bo")" /dev/null </dev/null >"$T/tty" 2>&1
+    check "bench --quick --only presets,sweep: exit 0, 'bench: 9/9 runs'" \
+        bash -c 'tr "\r" "\n" <"$1" | grep -qE "^bench: 9/9 runs, [0-9]+:[0-9]{2} elapsed" && [ -s "$2/bench.json" ]' _ "$T/tty" "$T/bo"
+else
+    check_exit "bench --quick --only presets,sweep exits 0" 0 "$RSMC" bench --quick --only presets,sweep -o "$T/bo"
+fi
 check "--only presets,sweep: just those two tables" python3 - "$T/bo/bench.json" "$T/bo/bench.md" <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))
