@@ -389,7 +389,7 @@ static void md_preset_rows(bench_ctx *b, const char *label, const char *be, cons
     snprintf(l2, sizeof l2, "%s, %s, fast", label, be);
     md_row_with(b, l1, rs, " | | | | |");
     double r = frame_ms(rf) / frame_ms(rs);
-    snprintf(tail, sizeof tail, " %.3f (%s) | %.2f (%s) | %.2f (%s) | %.3f %% (%s) | %.2f %% |", r,
+    snprintf(tail, sizeof tail, " %.3f (%s) | %.2f (%s) | %.2f (%s) | %.3f %% (%s) | %.3f %% |", r,
              mark(r <= GOAL_FAST_RATIO), pm->psnr_ind, mark(pm->psnr_ind >= GOAL_PSNR_IND), pm->psnr_color,
              mark(pm->psnr_color >= GOAL_PSNR_COLOR), pm->share8 * 100, mark(pm->share8 <= GOAL_SHARE8),
              pm->regathered * 100);
