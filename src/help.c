@@ -76,7 +76,7 @@ static const rs_help_opt bench_opts[] = {
     {"--quick",
      "a short bench: one size (64x64), one round, Cornell box only, rsm.size 128 where a size is set, a 2x2 gen "
      "sweep, no sample or triangle sweeps",
-     "off (the full bench, ~15 min on an idle 2-core machine)"},
+     "off (the full bench, ~15-25 min on 2 cores)"},
     {"--gen-only", "time the generator only (gen and, but with --quick, sweep)", "off"},
     {"--only LIST",
      "run only these sections, comma-separated: gen, sweep, sizes, baked, formats, probes, samples, triangles, "
