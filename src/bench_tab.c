@@ -41,6 +41,12 @@
  * table past ~10 minutes on a loaded 2-core machine. */
 #define TAB_MODEL_MAX_BYTES (8L << 20)
 
+/* The sweep's three ways: baked and spec cold (--no-cache), and spec with
+ * the module cache warm from a run of other values (gen keeps spec modules
+ * in CACHE/modules) while every variant of the sweep is new to the cache. */
+enum { SW_BAKED, SW_SPEC, SW_SPEC_WARM, N_SW };
+static const char *const sweep_modes[N_SW] = {"baked", "spec", "spec_warm_modules"};
+
 static const char *mark(int met)
 {
     return met ? "met" : "NOT met";
@@ -157,7 +163,7 @@ int bench_tab_children(int quick, unsigned sections)
     char *sc[TAB_MAX_SCENES];
     int n = 0, ns = sections & (BS_PRESETS | BS_MODES) ? tab_scenes(quick, sc, NULL) : 0;
     free_scenes(sc, ns);
-    n += sections & BS_SWEEP ? 2 * rounds : 0;
+    n += sections & BS_SWEEP ? 1 + N_SW * rounds : 0;
     n += sections & BS_PRESETS ? 2 + ns * 2 * 2 * rounds : 0; /* 2 variants; gl, vk x seed, fast */
     n += sections & BS_MODES ? 3 + ns * 2 * 3 * rounds : 0;   /* 3 variants; vk, gl-spirv x 3 modes */
     return n;
@@ -165,18 +171,51 @@ int bench_tab_children(int quick, unsigned sections)
 
 /* ------------------------------------------------------------ sweep */
 
-/* One gen --sweep in MODE; wall and CPU seconds into *wall, *cpu. */
-static void sweep_once(bench_ctx *b, const char *mode, const char *const sw[2], double *wall, double *cpu)
+/* Empties cache folder CACHE but for its modules/ (the variant entries of
+ * the last round would make the next one a copy). */
+static void drop_variant_entries(const char *cache)
 {
-    char *out = rs_sprintf("%s/sweep-%s", b->work, mode);
-    const char *extra[] = {"--mode", mode, "--sweep", sw[0], "--sweep", sw[1], NULL};
-    *wall = run_gen(b, out, NULL, extra);
+    DIR *d = opendir(cache);
+    struct dirent *e;
+    while (d && (e = readdir(d))) {
+        if (e->d_name[0] == '.' || !strcmp(e->d_name, "modules"))
+            continue;
+        char *p = rs_path_join(cache, e->d_name);
+        rs_remove_tree(p);
+        free(p);
+    }
+    if (d)
+        closedir(d);
+}
+
+/* One gen --sweep the way W; wall and CPU seconds into *wall, *cpu. */
+static void sweep_once(bench_ctx *b, int w, const char *const sw[2], const char *cache, double *wall, double *cpu)
+{
+    char *out = rs_sprintf("%s/sweep-%s", b->work, sweep_modes[w]);
+    const char *extra[] = {"--mode", w == SW_BAKED ? "baked" : "spec", "--sweep", sw[0], "--sweep", sw[1], NULL};
+    if (w == SW_SPEC_WARM)
+        drop_variant_entries(cache);
+    *wall = run_gen(b, out, w == SW_SPEC_WARM ? cache : NULL, extra);
     *cpu = b->last_cpu_s;
     rs_remove_tree(out);
     free(out);
 }
 
-static void sweep_json(bench_ctx *b, const char *const sw[2], int variants, int rounds, double med[2][2])
+/* A module cache made by one spec run of a value the sweep does not take. */
+static char *warm_module_cache(bench_ctx *b)
+{
+    char *cache = rs_sprintf("%s/sweep-cache", b->work), *out = rs_sprintf("%s/sweep-warm", b->work);
+    const char *extra[] = {"--mode", "spec", "--set", "rsm.samples=50", NULL};
+    if (run_gen(b, out, cache, extra) < 0) {
+        free(cache);
+        cache = NULL;
+    }
+    rs_remove_tree(out);
+    free(out);
+    return cache;
+}
+
+static void sweep_json(bench_ctx *b, const char *const sw[2], int variants, int rounds, double med[N_SW][2])
 {
     cJSON *j = cJSON_AddObjectToObject(b->root, "gen_sweep");
     char cmd[256];
@@ -185,14 +224,15 @@ static void sweep_json(bench_ctx *b, const char *const sw[2], int variants, int 
     cJSON_AddStringToObject(j, "command", cmd);
     cJSON_AddNumberToObject(j, "variants", variants);
     cJSON_AddNumberToObject(j, "rounds", rounds);
-    static const char *const modes[] = {"baked", "spec"};
-    for (int m = 0; m < 2; m++) {
-        cJSON *e = cJSON_AddObjectToObject(j, modes[m]);
+    for (int m = 0; m < N_SW; m++) {
+        cJSON *e = cJSON_AddObjectToObject(j, sweep_modes[m]);
         cJSON_AddNumberToObject(e, "wall_s", med[m][0]);
         cJSON_AddNumberToObject(e, "cpu_s", med[m][1]);
     }
     cJSON_AddNumberToObject(j, "baked_over_spec_wall", med[0][0] / med[1][0]);
     cJSON_AddNumberToObject(j, "baked_over_spec_cpu", med[0][1] / med[1][1]);
+    cJSON_AddNumberToObject(j, "baked_over_spec_warm_modules_wall", med[0][0] / med[SW_SPEC_WARM][0]);
+    cJSON_AddNumberToObject(j, "baked_over_spec_warm_modules_cpu", med[0][1] / med[SW_SPEC_WARM][1]);
     cJSON_AddNumberToObject(j, "goal_min", GOAL_SWEEP_RATIO);
     cJSON_AddBoolToObject(j, "goal_met_wall", med[0][0] / med[1][0] >= GOAL_SWEEP_RATIO);
     cJSON_AddBoolToObject(j, "goal_met_cpu", med[0][1] / med[1][1] >= GOAL_SWEEP_RATIO);
@@ -214,13 +254,17 @@ void bench_gen_sweep(bench_ctx *b)
     static const char *const quick[2] = {"rsm.samples=64,100", "ssao.kernel=16,32"};
     const char *const *sw = b->quick ? quick : full;
     const int rounds = b->quick ? 1 : AB_MAX_ROUNDS, variants = b->quick ? 4 : 16;
-    double t[2][2][AB_MAX_ROUNDS], med[2][2]; /* [mode][wall, cpu][round] */
-    for (int k = 0; k < rounds && !b->failed; k++)
-        for (int m = 0; m < 2; m++)
-            sweep_once(b, m ? "spec" : "baked", sw, &t[m][0][k], &t[m][1][k]);
+    double t[N_SW][2][AB_MAX_ROUNDS], med[N_SW][2]; /* [way][wall, cpu][round] */
+    char *cache = warm_module_cache(b);
+    for (int k = 0; k < rounds && cache && !b->failed; k++)
+        for (int m = 0; m < N_SW; m++)
+            sweep_once(b, m, sw, cache, &t[m][0][k], &t[m][1][k]);
+    if (cache)
+        rs_remove_tree(cache);
+    free(cache);
     if (b->failed)
         return;
-    for (int m = 0; m < 2; m++)
+    for (int m = 0; m < N_SW; m++)
         for (int c = 0; c < 2; c++)
             med[m][c] = median(t[m][c], rounds);
     rs_buf_printf(
@@ -228,10 +272,15 @@ void bench_gen_sweep(bench_ctx *b)
         "## gen --sweep, %d variants, --mode baked vs spec (issue 14 item 3)\n\n"
         "`rsmc gen --preset seed --no-cache --sweep %s --sweep %s --mode baked|spec -o X`; "
         "%d alternating round(s), medians; CPU = user + sys of the gen process (wait4)\n\n"
-        "| mode | wall s | CPU s |\n|---|---:|---:|\n| baked | %.3f | %.3f |\n| spec | %.3f | %.3f |\n",
-        variants, sw[0], sw[1], rounds, med[0][0], med[0][1], med[1][0], med[1][1]);
+        "| mode | wall s | CPU s |\n|---|---:|---:|\n| baked | %.3f | %.3f |\n| spec | %.3f | %.3f |\n"
+        "| spec, module cache warm (`--cache C` after one `--mode spec --set rsm.samples=50` into C; "
+        "every variant new) | %.3f | %.3f |\n",
+        variants, sw[0], sw[1], rounds, med[0][0], med[0][1], med[1][0], med[1][1], med[2][0], med[2][1]);
     double rw = med[0][0] / med[1][0], rc = med[0][1] / med[1][1];
     rs_buf_printf(&b->md, "| baked/spec (goal >= %.0fx) | %.2fx (%s) | %.2fx (%s) |\n", GOAL_SWEEP_RATIO, rw,
+                  mark(rw >= GOAL_SWEEP_RATIO), rc, mark(rc >= GOAL_SWEEP_RATIO));
+    rw = med[0][0] / med[2][0], rc = med[0][1] / med[2][1];
+    rs_buf_printf(&b->md, "| baked/spec with the modules warm | %.2fx (%s) | %.2fx (%s) |\n", rw,
                   mark(rw >= GOAL_SWEEP_RATIO), rc, mark(rc >= GOAL_SWEEP_RATIO));
     if (b->base_stage_s >= 0)
         rs_buf_printf(

@@ -146,23 +146,26 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 s = j["gen_sweep"]
 assert s["variants"] == 4 and s["rounds"] == 1, s
-for m in ("baked", "spec"):
+for m in ("baked", "spec", "spec_warm_modules"):
     assert s[m]["wall_s"] > 0 and s[m]["cpu_s"] > 0, s
 for k in ("wall", "cpu"):
     q = s["baked"][k + "_s"] / s["spec"][k + "_s"]
     assert abs(s["baked_over_spec_" + k] - q) < 1e-9 * q, (k, s)
     assert s["goal_met_" + k] == (q >= s["goal_min"] == 5), s
+    q = s["baked"][k + "_s"] / s["spec_warm_modules"][k + "_s"]
+    assert abs(s["baked_over_spec_warm_modules_" + k] - q) < 1e-9 * q, (k, s)
 assert s["baseline_s"] > 0, s  # the generator section ran and timed the baseline
 assert set(j["section_seconds"]) == {"gen", "sweep", "sizes", "baked", "formats", "probes", "presets", "modes"}, j
 assert all(v > 0 for v in j["section_seconds"].values()), j["section_seconds"]
 PY
 # --only runs just the sections named (the seed variant is generated either
 # way); on a terminal its progress line counts what runs: the seed variant,
-# 2 sweeps, 2 preset variants and gl + vk x seed + fast = 9 children
+# the warming gen and 3 sweeps, 2 preset variants and gl + vk x seed + fast
+# = 11 children
 if command -v script >/dev/null; then
     script -qec "$(printf '%q ' "$RSMC" bench --quick --only presets,sweep -o "$T/bo")" /dev/null </dev/null >"$T/tty" 2>&1
-    check "bench --quick --only presets,sweep: exit 0, 'bench: 9/9 runs'" \
-        bash -c 'tr "\r" "\n" <"$1" | grep -qE "^bench: 9/9 runs, [0-9]+:[0-9]{2} elapsed" && [ -s "$2/bench.json" ]' _ "$T/tty" "$T/bo"
+    check "bench --quick --only presets,sweep: exit 0, 'bench: 11/11 runs'" \
+        bash -c 'tr "\r" "\n" <"$1" | grep -qE "^bench: 11/11 runs, [0-9]+:[0-9]{2} elapsed" && [ -s "$2/bench.json" ]' _ "$T/tty" "$T/bo"
 else
     check_exit "bench --quick --only presets,sweep exits 0" 0 "$RSMC" bench --quick --only presets,sweep -o "$T/bo"
 fi
