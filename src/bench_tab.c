@@ -280,8 +280,8 @@ void bench_gen_sweep(bench_ctx *b)
     rs_buf_printf(&b->md, "| baked/spec (goal >= %.0fx) | %.2fx (%s) | %.2fx (%s) |\n", GOAL_SWEEP_RATIO, rw,
                   mark(rw >= GOAL_SWEEP_RATIO), rc, mark(rc >= GOAL_SWEEP_RATIO));
     rw = med[0][0] / med[2][0], rc = med[0][1] / med[2][1];
-    rs_buf_printf(&b->md, "| baked/spec with the modules warm | %.2fx (%s) | %.2fx (%s) |\n", rw,
-                  mark(rw >= GOAL_SWEEP_RATIO), rc, mark(rc >= GOAL_SWEEP_RATIO));
+    /* not the goal's condition (the same sweep, cold): no mark */
+    rs_buf_printf(&b->md, "| baked (cold) / spec with the modules warm | %.2fx | %.2fx |\n", rw, rc);
     if (b->base_stage_s >= 0)
         rs_buf_printf(
             &b->md, "| baseline for %d variants (%d x the seed variant's glslangValidator time) | %.3f | |\n",
