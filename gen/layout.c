@@ -231,7 +231,14 @@ static void lit(rs_buf *b, float f)
  * (lighting at 256 x 256 on lavapipe: 2321 ms const, 131 ms global). The
  * values, and so the images, are the same. The GL SPIR-V is compiled from
  * its own text (target GEN_TARGET_GL_SPV, IS_CONST 0), not from the GL GLSL
- * one, so it gets the globals too (docs/PERF.md: gl-spirv lighting 10x slower before). */
+ * one, so it gets the globals too (docs/PERF.md: gl-spirv lighting 10x slower before).
+ * glslang emits the global as a Private OpVariable written by one OpStore at
+ * the top of main(); Mesa (22.3) has no SPIR-V form that becomes constant
+ * data on llvmpipe, and this one is the cheapest measured: one unmasked
+ * vector store per element and invocation, no per-lookup copy. A local copy
+ * in the function that reads it is worse (initialized under the exec mask,
+ * lane by lane). docs/PERF.md §8 "Which SPIR-V form"; tests/test_compile.c
+ * test_baked_array_form keeps it. */
 static char *const_array(int is_const, const char *type, int width, const char *name, const float *a, int n,
                          int comps)
 {

@@ -330,6 +330,103 @@ static void test_tamper_and_version(void **state)
     free(dir);
 }
 
+/* The SPIR-V form of a baked point set NAME (docs/PERF.md §8, "Which SPIR-V
+ * form"): a Private OpVariable, written by exactly one OpStore, in the first
+ * block of the entry point (before any branch, so the driver initializes it
+ * once per invocation with full vector stores) or by its OpVariable
+ * initializer (the same machine code), and no Function-storage
+ * pointer to its array type anywhere (glslang's per-lookup copy of a `const`
+ * array, or a copy made inside a called function, would need one).
+ * Returns NULL when it holds, else what is wrong. */
+static const char *spv_baked_array_form(const uint32_t *w, size_t n, const char *name)
+{
+    uint32_t id = 0, entry = 0, ptr_type = 0, arr_type = 0, has_init = 0;
+    for (size_t i = 5; i < n && w[i] >> 16; i += w[i] >> 16) {
+        uint32_t op = w[i] & 0xffff;
+        if (op == 5 /* OpName */ && !strcmp((const char *)&w[i + 2], name))
+            id = w[i + 1];
+        if (op == 15 /* OpEntryPoint */)
+            entry = w[i + 2];
+    }
+    if (!id)
+        return "no variable of that name (a `const` array has none: glslang copies it per lookup)";
+    for (size_t i = 5; i < n && w[i] >> 16; i += w[i] >> 16)
+        if ((w[i] & 0xffff) == 59 /* OpVariable */ && w[i + 2] == id) {
+            if (w[i + 3] != 6 /* Private */)
+                return "not a Private OpVariable";
+            ptr_type = w[i + 1];
+            has_init = (w[i] >> 16) == 5;
+        }
+    if (!ptr_type)
+        return "no OpVariable";
+    for (size_t i = 5; i < n && w[i] >> 16; i += w[i] >> 16)
+        if ((w[i] & 0xffff) == 32 /* OpTypePointer */ && w[i + 1] == ptr_type)
+            arr_type = w[i + 3];
+    int stores = 0, in_entry = 0, first_block = 0, branched = 0;
+    for (size_t i = 5; i < n && w[i] >> 16; i += w[i] >> 16) {
+        uint32_t op = w[i] & 0xffff;
+        if (op == 32 && w[i + 2] == 7 /* Function */ && w[i + 3] == arr_type)
+            return "a Function-storage pointer to its array type (a per-lookup or per-call copy)";
+        if (op == 54 /* OpFunction */)
+            in_entry = w[i + 2] == entry, branched = 0;
+        if (in_entry && op >= 246 && op <= 255 && op != 248) /* merges, branches, returns, kill; not OpLabel */
+            branched = 1;
+        if (op == 62 /* OpStore */ && w[i + 1] == id) {
+            stores++;
+            first_block += in_entry && !branched;
+        }
+    }
+    if (has_init && stores == 0) /* the same code in lavapipe (§8) */
+        return NULL;
+    if (stores != 1)
+        return "not written by exactly one OpStore";
+    if (first_block != 1)
+        return "its OpStore is not in the entry point's first block";
+    return NULL;
+}
+
+/* Baked SPIR-V keeps the form measured fastest on lavapipe and GL SPIR-V
+ * (docs/PERF.md §8); the GL GLSL keeps `const` arrays (Mesa moves those to
+ * uniform storage). A regression to `const` (per-lookup copies, 10x slower)
+ * or to a copy inside the using function fails here. */
+static void test_baked_array_form(void **state)
+{
+    (void)state;
+    rs_variant v;
+    rs_variant_defaults(&v);
+    gen_options o = {.passes = &table, .template_dir = tdir, .display = "templates"};
+    char key[17];
+    char *dir = gen_into("array_form", &v, &o, key);
+    rt_manifest m;
+    assert_int_equal(rt_manifest_load(dir, &m), RS_OK);
+    static const struct {
+        const char *pass, *names[4];
+    } want[] = {{"lighting", {"RSM_POINTS", "RSM_WEIGHTS", "PCSS_POINTS", "BLOCKER_POINTS"}},
+                {"ssao", {"SSAO_KERNEL", "SSAO_NOISE"}}};
+    for (size_t p = 0; p < sizeof want / sizeof want[0]; p++) {
+        int i = rt_manifest_pass(&m, want[p].pass);
+        assert_true(i >= 0);
+        for (int k = 0; k < 4 && want[p].names[k]; k++) {
+            const char *name = want[p].names[k], *why;
+            why = spv_baked_array_form(m.passes[i].frag.spv_vk, m.passes[i].frag.spv_vk_words, name);
+            if (why)
+                fail_msg("spv/vk %s: %s: %s", want[p].pass, name, why);
+            why = spv_baked_array_form(m.passes[i].frag.spv_gl, m.passes[i].frag.spv_gl_words, name);
+            if (why)
+                fail_msg("spv/gl %s: %s: %s", want[p].pass, name, why);
+            char *decl = rs_sprintf("const %s %s[", !strcmp(name, "SSAO_KERNEL") ? "vec4"
+                                                    : !strcmp(name, "RSM_WEIGHTS") ? "float"
+                                                                                   : "vec2",
+                                    name);
+            if (!strstr(m.passes[i].frag.glsl, decl))
+                fail_msg("glsl %s: no \"%s\"", want[p].pass, decl);
+            free(decl);
+        }
+    }
+    rt_manifest_free(&m);
+    free(dir);
+}
+
 /* -O runs the optimizer: a different, smaller module that still validates. */
 static void test_optimize(void **state)
 {
@@ -642,6 +739,7 @@ int main(void)
         cmocka_unit_test(test_keys_and_determinism),
         cmocka_unit_test(test_tamper_and_version),
         cmocka_unit_test(test_optimize),
+        cmocka_unit_test(test_baked_array_form),
         cmocka_unit_test(test_matrix),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
