@@ -369,7 +369,8 @@ static const char *spv_baked_array_form(const uint32_t *w, size_t n, const char 
             return "a Function-storage pointer to its array type (a per-lookup or per-call copy)";
         if (op == 54 /* OpFunction */)
             in_entry = w[i + 2] == entry, branched = 0;
-        if (in_entry && op >= 246 && op <= 255 && op != 248) /* merges, branches, returns, kill; not OpLabel */
+        /* merges, branches, returns, kill (246-255), not OpLabel (248) */
+        if (in_entry && op >= 246 && op <= 255 && op != 248)
             branched = 1;
         if (op == 62 /* OpStore */ && w[i + 1] == id) {
             stores++;
@@ -414,10 +415,12 @@ static void test_baked_array_form(void **state)
             why = spv_baked_array_form(m.passes[i].frag.spv_gl, m.passes[i].frag.spv_gl_words, name);
             if (why)
                 fail_msg("spv/gl %s: %s: %s", want[p].pass, name, why);
-            char *decl = rs_sprintf("const %s %s[", !strcmp(name, "SSAO_KERNEL") ? "vec4"
-                                                    : !strcmp(name, "RSM_WEIGHTS") ? "float"
-                                                                                   : "vec2",
-                                    name);
+            const char *type = "vec2";
+            if (!strcmp(name, "SSAO_KERNEL"))
+                type = "vec4";
+            if (!strcmp(name, "RSM_WEIGHTS"))
+                type = "float";
+            char *decl = rs_sprintf("const %s %s[", type, name);
             if (!strstr(m.passes[i].frag.glsl, decl))
                 fail_msg("glsl %s: no \"%s\"", want[p].pass, decl);
             free(decl);
