@@ -334,6 +334,9 @@ char *gen_subst_value(const char *name, const gen_pass_info *pi, gen_target targ
         return v->rsm_scale == 0.5f    ? rs_strdup("const int RSM_DIV = 2; // rsm.scale 0.5")
                : v->rsm_scale == 0.25f ? rs_strdup("const int RSM_DIV = 4; // rsm.scale 0.25")
                                        : rs_strdup("const int RSM_DIV = 1; // rsm.scale 1");
+    if (!strcmp(name, "RSM_PACKED")) /* structural: the RSM layout the gather reads (a #define for #if) */
+        return rs_strdup(v->att_rsm == RS_RSM_PACKED ? "#define RSM_PACKED 1 // attachments.rsm packed"
+                                                     : "#define RSM_PACKED 0 // attachments.rsm separate");
     return NULL;
 }
 
@@ -569,8 +572,27 @@ static int write_stage(const gen_options *o, const rs_variant *v, const rs_bake 
     return rc;
 }
 
+static int write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
+                         const char *dir);
+
+/* The variant's own rows of the pass table (conditions resolved), then its
+ * files. */
 int gen_write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
                       const char *dir)
+{
+    gen_pass_table *sel = rs_malloc(sizeof *sel);
+    int rc = gen_pass_table_select(o->passes, v, sel);
+    if (rc == RS_OK) {
+        gen_options os = *o;
+        os.passes = sel;
+        rc = write_variant(&os, v, b, key, dir);
+    }
+    free(sel);
+    return rc;
+}
+
+static int write_variant(const gen_options *o, const rs_variant *v, const rs_bake *b, const char *key,
+                         const char *dir)
 {
     if ((o->dynamic || o->spec) && o->glsl410) {
         rs_error("--glsl 410 with --mode %s: the Params storage buffer needs GLSL 4.30, want --mode baked",

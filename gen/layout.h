@@ -47,7 +47,7 @@ typedef struct gen_block {
     int n_members;
 } gen_block;
 
-extern const gen_block gen_frame_block;    /* std140, binding 0, 352 bytes */
+extern const gen_block gen_frame_block;    /* std140, binding 0, 416 bytes */
 extern const gen_block gen_material_block; /* std140, binding 1, 48 bytes; Vulkan: push constants */
 extern const gen_block gen_params_block;   /* std430, binding 3, GEN_PARAMS_SIZE bytes */
 

@@ -68,6 +68,51 @@ static int variant_default_text(const char *key, char *buf, size_t cap)
 
 /* ---- one key ---------------------------------------------------------------- */
 
+/* Splits a trailing "if KEY = VALUE" off row V of KEY (input or output):
+ * ROW gets the rest, C the condition (key "" without one). */
+static int parse_cond(const char *key, const char *v, char *row, size_t rcap, gen_cond *c, const char *where,
+                      char *err, size_t cap)
+{
+    memset(c, 0, sizeof *c);
+    snprintf(row, rcap, "%s", v);
+    char *at = NULL;
+    for (char *q = strstr(row, "if"); q; q = strstr(q + 1, "if"))
+        if ((q == row || q[-1] == ' ' || q[-1] == '\t') && (q[2] == ' ' || q[2] == '\t' || !q[2])) {
+            at = q;
+            break;
+        }
+    if (!at)
+        return RS_OK;
+    const char *want = "want 'if KEY = VALUE' (KEY a variant key)";
+    char kbuf[256], vbuf[256], *w[3];
+    snprintf(kbuf, sizeof kbuf, "%s", at + 2);
+    char *eq = strchr(kbuf, '=');
+    if (!eq)
+        FAIL("%s: %s = %s: condition '%s': %s", where, key, v, at, want);
+    *eq = '\0';
+    snprintf(vbuf, sizeof vbuf, "%s", eq + 1);
+    if (rs_split_words(kbuf, " \t", &w[0], 2) != 1 || rs_split_words(vbuf, " \t", &w[1], 2) != 1)
+        FAIL("%s: %s = %s: condition '%s': %s", where, key, v, at, want);
+    if (strlen(w[0]) >= sizeof c->key)
+        FAIL("%s: %s = %s: condition key '%s': unknown variant key, %s", where, key, v, w[0], want);
+    char why[512];
+    if (rs_variant_canonical_value(w[0], w[1], c->value, sizeof c->value, why, sizeof why) != RS_OK)
+        FAIL("%s: %s = %s: condition %s = %s: %s", where, key, v, w[0], w[1],
+             strncmp(why, "variant: unknown key", 20) ? why : "unknown variant key");
+    snprintf(c->key, sizeof c->key, "%s", w[0]);
+    while (at > row && (at[-1] == ' ' || at[-1] == '\t'))
+        at--;
+    *at = '\0';
+    return RS_OK;
+}
+
+/* Whether variant V meets condition C. */
+static int cond_met(const gen_cond *c, const rs_variant *v)
+{
+    char txt[64] = "";
+    return !c->key[0] || (rs_variant_value_text(v, c->key, txt, sizeof txt) == RS_OK && !strcmp(txt, c->value));
+}
+
 static int parse_draw(gen_pass_info *p, const char *v, const char *where, char *err, size_t cap)
 {
     if (!strcmp(v, "scene_light"))
@@ -134,9 +179,12 @@ static int parse_template(char *dst, size_t dcap, const parse_ctx *c, const char
 
 static int parse_input(gen_pass_info *p, const char *v, int line, const char *where, char *err, size_t cap)
 {
-    char buf[256], *w[3];
-    const char *want = "want SAMPLER PASS.ATTACHMENT";
-    if (split_words(v, buf, sizeof buf, w, 2) != 2)
+    char buf[256], *w[3], row[256];
+    gen_cond cond;
+    if (parse_cond("input", v, row, sizeof row, &cond, where, err, cap) != RS_OK)
+        return RS_ERR;
+    const char *want = "want SAMPLER PASS.ATTACHMENT [if KEY = VALUE]";
+    if (split_words(row, buf, sizeof buf, w, 2) != 2)
         FAIL("%s: input = %s: %s", where, v, want);
     char *dot = strchr(w[1], '.');
     if (!dot)
@@ -154,15 +202,19 @@ static int parse_input(gen_pass_info *p, const char *v, int line, const char *wh
     snprintf(in->sampler, sizeof in->sampler, "%s", w[0]);
     snprintf(in->pass, sizeof in->pass, "%s", w[1]);
     snprintf(in->attachment, sizeof in->attachment, "%s", dot + 1);
+    in->cond = cond;
     in->line = line;
     return RS_OK;
 }
 
 static int parse_output(gen_pass_info *p, const char *v, int line, const char *where, char *err, size_t cap)
 {
-    char buf[256], *w[8];
-    int n = split_words(v, buf, sizeof buf, w, 6);
-    const char *want = "want NAME FORMAT [CLEAR or 4 CLEAR values]";
+    char buf[256], *w[8], row[256];
+    gen_cond cond;
+    if (parse_cond("output", v, row, sizeof row, &cond, where, err, cap) != RS_OK)
+        return RS_ERR;
+    int n = split_words(row, buf, sizeof buf, w, 6);
+    const char *want = "want NAME FORMAT [CLEAR or 4 CLEAR values] [if KEY = VALUE]";
     if (n != 2 && n != 3 && n != 6)
         FAIL("%s: output = %s: %s", where, v, want);
     if (!is_name(w[0], sizeof p->outputs[0].name))
@@ -172,7 +224,7 @@ static int parse_output(gen_pass_info *p, const char *v, int line, const char *w
     for (int i = 0; i < p->n_outputs; i++)
         if (!strcmp(p->outputs[i].name, w[0]))
             FAIL("%s: output = %s: duplicate output '%s' (line %d)", where, v, w[0], p->outputs[i].line);
-    gen_output_info o = {.line = line};
+    gen_output_info o = {.line = line, .cond = cond};
     snprintf(o.name, sizeof o.name, "%s", w[0]);
     char dv[64];
     if (rt_format_from_name(w[1], &o.format) != RS_OK) {
@@ -434,17 +486,38 @@ int gen_output_format(const gen_pass_table *t, const gen_output_info *o, const r
     return RS_OK;
 }
 
-int gen_pass_table_check_variant(const gen_pass_table *t, const rs_variant *v)
+int gen_pass_table_select(const gen_pass_table *t, const rs_variant *v, gen_pass_table *out)
 {
-    for (int i = 0; i < t->n_passes; i++) {
+    if (out != t)
+        memcpy(out, t, sizeof *out);
+    for (int i = 0; i < out->n_passes; i++) {
+        gen_pass_info *p = &out->passes[i];
+        int n = 0;
+        for (int k = 0; k < p->n_inputs; k++)
+            if (cond_met(&p->inputs[k].cond, v))
+                p->inputs[n++] = p->inputs[k];
+        p->n_inputs = n;
+        n = 0;
+        for (int k = 0; k < p->n_outputs; k++)
+            if (cond_met(&p->outputs[k].cond, v))
+                p->outputs[n++] = p->outputs[k];
+        p->n_outputs = n;
+    }
+    return gen_pass_table_validate(out);
+}
+
+int gen_pass_table_check_variant(const gen_pass_table *t0, const rs_variant *v)
+{
+    gen_pass_table *t = rs_malloc(sizeof *t);
+    int rc = gen_pass_table_select(t0, v, t);
+    for (int i = 0; rc == RS_OK && i < t->n_passes; i++) {
         const gen_pass_info *p = &t->passes[i];
         rt_size_kind k;
         rt_format f;
-        if (gen_pass_size(t, p, v, &k) != RS_OK)
-            return RS_ERR;
-        for (int o = 0; o < p->n_outputs; o++)
-            if (gen_output_format(t, &p->outputs[o], v, &f) != RS_OK)
-                return RS_ERR;
+        rc = gen_pass_size(t, p, v, &k);
+        for (int o = 0; rc == RS_OK && o < p->n_outputs; o++)
+            rc = gen_output_format(t, &p->outputs[o], v, &f);
     }
-    return RS_OK;
+    free(t);
+    return rc;
 }

@@ -14,6 +14,13 @@
  *                                          ; or a variant key (attachments.position)
  *   overview = depth RSM DEPTH             ; ATTACHMENT LABEL: a panel of overview.png
  *
+ * An input or output row may end in a condition, "if KEY = VALUE" (KEY a
+ * variant key, VALUE one it takes): the row exists only in variants where
+ * KEY has that value (attachments.rsm = packed adds rsm.packed and the
+ * gather's one input of it). The table is validated with every row; each
+ * variant's selection of it (gen_pass_table_select) is validated again, so a
+ * row that reads an output its variant drops fails there.
+ *
  * Clear values: 1 number (all channels) or 4; default 0 (colour), 1 (depth).
  * A depth output (d32f) is listed last. Scene passes (scene_*) read the
  * Material block and the albedo texture; a pass whose template uses
@@ -34,11 +41,19 @@
 #define GEN_PASS_TABLE_FILE "passes.ini"
 #define GEN_MAX_PANELS 8
 
+/* "if KEY = VALUE" at the end of a row; key "" = always. VALUE is kept as
+ * the variant's canonical text of it (rs_variant_canonical_value). */
+typedef struct gen_cond {
+    char key[64];
+    char value[64];
+} gen_cond;
+
 typedef struct gen_output_info {
     char name[32];
     rt_format format;     /* when format_key is "" */
     char format_key[64];  /* a variant key naming the format, e.g. "attachments.position" */
     float clear[4];
+    gen_cond cond;
     int line;
 } gen_output_info;
 
@@ -46,6 +61,7 @@ typedef struct gen_input_info {
     char pass[32];        /* an earlier pass */
     char attachment[32];  /* one of its outputs */
     char sampler[64];     /* GLSL sampler name */
+    gen_cond cond;
     int line;
 } gen_input_info;
 
@@ -84,6 +100,10 @@ int gen_pass_table_load(const char *dir, const char *display, gen_pass_table *t)
  * table by hand). */
 int gen_pass_table_validate(const gen_pass_table *t);
 
+/* OUT = the rows of T whose condition variant V meets, validated as a
+ * table (RS_ERR with one message naming the line otherwise). */
+int gen_pass_table_select(const gen_pass_table *t, const rs_variant *v, gen_pass_table *out);
+
 /* The size kind of pass PI for variant V (its rule resolved), or RS_ERR
  * with one message naming the table line when a variant key gives a scale
  * other than 1, 0.5 or 0.25. */
@@ -91,8 +111,8 @@ int gen_pass_size(const gen_pass_table *t, const gen_pass_info *pi, const rs_var
 /* The format of output O for variant V, or RS_ERR (a variant key whose
  * value is not a format name). */
 int gen_output_format(const gen_pass_table *t, const gen_output_info *o, const rs_variant *v, rt_format *out);
-/* Resolves every rule of the table for V (so a bad one fails before
- * anything is compiled). */
+/* Resolves every rule of the table for V, its selection included (so a bad
+ * one fails before anything is compiled). */
 int gen_pass_table_check_variant(const gen_pass_table *t, const rs_variant *v);
 
 #endif

@@ -34,4 +34,17 @@ void rs_frame_fill(const rs_scene *s, const rs_variant *v, int w, int h, rs_fram
     f->screen[1] = h;
     f->screen[2] = v->rsm_size;
     f->screen[3] = 0;
+    /* texel (tx, ty) of the rsm.size square RSM has its centre at NDC
+     * (tx + 0.5) * 2 / size - 1 (row 0 = NDC y = -1, both backends): world =
+     * inverse(light_view_proj) * T * (tx, ty, z, 1), T that affine map */
+    double inv[16], sz = (double)v->rsm_size;
+    rs_mat4_invert_d(f->light_view_proj, inv);
+    const double T[16] = {2.0 / sz, 0, 0, 0, 0, 2.0 / sz, 0, 0, 0, 0, 1, 0, 1.0 / sz - 1.0, 1.0 / sz - 1.0, 0, 1};
+    for (int c = 0; c < 4; c++)
+        for (int r = 0; r < 4; r++) {
+            double acc = 0.0;
+            for (int k = 0; k < 4; k++)
+                acc += inv[k * 4 + r] * T[c * 4 + k];
+            f->rsm_texel_to_world[c * 4 + r] = (float)acc;
+        }
 }

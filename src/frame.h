@@ -35,7 +35,7 @@ typedef struct rs_material_ubo {
 } rs_material_ubo;
 #undef RS_FRAME_LAYOUT_C_MEMBER
 
-_Static_assert(sizeof(rs_frame_ubo) == 352, "Frame block must match std140");
+_Static_assert(sizeof(rs_frame_ubo) == 416, "Frame block must match std140");
 _Static_assert(sizeof(rs_material_ubo) == 48, "Material block must match std140");
 
 typedef struct rs_scene rs_scene;

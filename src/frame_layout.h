@@ -12,7 +12,7 @@
 #ifndef RSMC_FRAME_LAYOUT_H
 #define RSMC_FRAME_LAYOUT_H
 
-/* layout(std140, binding = 0) uniform Frame { ... } frame; 352 bytes. */
+/* layout(std140, binding = 0) uniform Frame { ... } frame; 416 bytes. */
 #define RS_FRAME_MEMBERS(X)                                                                                  \
     /* camera view (world -> view, looks down -z) */                                                         \
     X(float, view, 16, mat4, "")                                                                             \
@@ -35,7 +35,11 @@
      * in uv), w = scene ambient scale (multiplies lighting.ambient) */                                      \
     X(float, rsm_params, 4, vec4, "x = R, y = PCSS k, z = one RSM texel (uv), w = ambient scale")            \
     /* x = width, y = height, z = rsm size, w = 0 */                                                         \
-    X(int32_t, screen, 4, ivec4, "x = width, y = height, z = rsm size")
+    X(int32_t, screen, 4, ivec4, "x = width, y = height, z = rsm size")                                     \
+    /* RSM texel (tx, ty) at light depth z -> world: inverse(light_view_proj)                                \
+     * * (ndc of the texel centre, z, 1), computed in double (attachments.rsm =                              \
+     * packed: the gather's position from rsm.packed; docs/PERF.md s.12) */                                  \
+    X(float, rsm_texel_to_world, 16, mat4, "world of (texel x, texel y, light z, 1)")
 
 /* layout(std140, binding = 1) uniform Material { ... } material; 48 bytes,
  * one per draw. On Vulkan the same members form a push-constant block

@@ -103,3 +103,43 @@ void rs_mat4_ortho(float w, float h, float znear, float zfar, float out[16])
     out[10] = -1.0f / (zfar - znear);
     out[14] = -znear / (zfar - znear);
 }
+
+int rs_mat4_invert_d(const float m[16], double out[16])
+{
+    double a[4][8]; /* [row][col]: m | identity */
+    for (int r = 0; r < 4; r++)
+        for (int c = 0; c < 4; c++) {
+            a[r][c] = m[c * 4 + r];
+            a[r][c + 4] = r == c ? 1.0 : 0.0;
+        }
+    int ok = 1;
+    for (int c = 0; c < 4 && ok; c++) {
+        int piv = c;
+        for (int r = c + 1; r < 4; r++)
+            if (fabs(a[r][c]) > fabs(a[piv][c]))
+                piv = r;
+        if (a[piv][c] == 0.0) {
+            ok = 0;
+            break;
+        }
+        for (int k = 0; k < 8; k++) {
+            double t = a[c][k];
+            a[c][k] = a[piv][k];
+            a[piv][k] = t;
+        }
+        double d = a[c][c];
+        for (int k = 0; k < 8; k++)
+            a[c][k] /= d;
+        for (int r = 0; r < 4; r++) {
+            if (r == c || a[r][c] == 0.0)
+                continue;
+            double f = a[r][c];
+            for (int k = 0; k < 8; k++)
+                a[r][k] -= f * a[c][k];
+        }
+    }
+    for (int r = 0; r < 4; r++)
+        for (int c = 0; c < 4; c++)
+            out[c * 4 + r] = ok ? a[r][c + 4] : (r == c ? 1.0 : 0.0);
+    return ok ? 0 : -1;
+}

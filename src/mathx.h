@@ -18,5 +18,8 @@ void rs_mat4_perspective(float fov_deg, float aspect, float znear, float zfar, f
 /* Orthographic, x in [-w/2, w/2], y in [-h/2, h/2], distance in [znear, zfar]
  * mapped linearly to depth [0,1]. */
 void rs_mat4_ortho(float w, float h, float znear, float zfar, float out[16]);
+/* out = inverse(m) in double (Gauss-Jordan, partial pivoting); -1 when m is
+ * singular (out is then the identity), else 0. */
+int rs_mat4_invert_d(const float m[16], double out[16]);
 
 #endif

@@ -237,6 +237,52 @@ float rs_ref_shadow(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_var
     }
 }
 
+/* rsm.frag's rsm_q12: [0,1] to 12 bits */
+static unsigned q12(float v)
+{
+    v = v < 0.0f ? 0.0f : v > 1.0f ? 1.0f : v;
+    return (unsigned)floorf(v * 4095.0f + 0.5f);
+}
+
+void rs_ref_rsm_pack(const float n[3], const float albedo[3], float out[3])
+{
+    float l = fabsf(n[0]) + fabsf(n[1]) + fabsf(n[2]);
+    float px = n[0] / l, py = n[1] / l;
+    if (n[2] < 0.0f) {
+        float ox = (1.0f - fabsf(py)) * (px >= 0.0f ? 1.0f : -1.0f);
+        float oy = (1.0f - fabsf(px)) * (py >= 0.0f ? 1.0f : -1.0f);
+        px = ox;
+        py = oy;
+    }
+    out[0] = (float)(q12(px * 0.5f + 0.5f) | (q12(py * 0.5f + 0.5f) << 12));
+    out[1] = (float)(q12(albedo[0]) | (q12(albedo[1]) << 12));
+    out[2] = (float)q12(albedo[2]);
+}
+
+void rs_ref_rsm_unpack(const float *packed, int rsm_size, long t, const rs_frame_ubo *f, float pos[4],
+                       float nrm[4], float flux[4])
+{
+    const float *pk = packed + t * 4;
+    const float *M = f->rsm_texel_to_world;
+    const float tx = (float)(t % rsm_size), ty = (float)(t / rsm_size);
+    for (int r = 0; r < 3; r++)
+        pos[r] = M[r] * tx + M[4 + r] * ty + M[8 + r] * pk[0] + M[12 + r];
+    pos[3] = 1.0f;
+    const unsigned nb = (unsigned)pk[1], ab = (unsigned)pk[2];
+    float e[2] = {(float)(nb & 4095u) * (2.0f / 4095.0f) - 1.0f, (float)(nb >> 12) * (2.0f / 4095.0f) - 1.0f};
+    float n[3] = {e[0], e[1], 1.0f - fabsf(e[0]) - fabsf(e[1])};
+    float tt = fmaxf(-n[2], 0.0f);
+    n[0] += n[0] >= 0.0f ? -tt : tt;
+    n[1] += n[1] >= 0.0f ? -tt : tt;
+    normalize3(n);
+    memcpy(nrm, n, sizeof n);
+    nrm[3] = 0.0f;
+    const float a[3] = {(float)(ab & 4095u), (float)(ab >> 12), (float)(unsigned)pk[3]};
+    for (int c = 0; c < 3; c++)
+        flux[c] = f->light_color[c] * (a[c] * (1.0f / 4095.0f));
+    flux[3] = 1.0f;
+}
+
 void rs_ref_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
                      const float x[3], const float n[3], const float uv[2], float out[3])
 {
@@ -416,6 +462,7 @@ typedef struct ref_ctx {
     const rs_variant *v;
     const rs_bake *b;
     int ao_w, ao_h, ao_div;
+    float *unpacked; /* rsm.packed as position, normal, flux (owned), or NULL */
 } ref_ctx;
 
 /* One output value of a CPU pass at pixel (x, y) of its own extent, which is
@@ -508,23 +555,23 @@ typedef struct ref_impl {
 
 static const ref_impl ref_impls[] = {
     {"indirect", "e_ind", 4,
-     (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "rsm_position", "rsm_normal",
-                           "rsm_flux", NULL},
+     (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "?rsm_position", "?rsm_normal",
+                           "?rsm_flux", "?rsm_packed", NULL},
      coarse_px, NULL},
     {"ssao", "ao", 1, (const char *const[]){"g_position", "g_normal", "g_depth", NULL}, ssao_px, ssao_check},
     {"blur", "ao", 1, (const char *const[]){"ssao_ao", "g_depth", NULL}, blur_px, NULL, 1, {0.002, 0.0}},
     {"lighting", "color", 4,
      (const char *const[]){"g_position", "g_normal", "g_albedo", "g_lightpos", "g_emissive", "g_depth",
-                           "rsm_position", "rsm_normal", "rsm_flux", "rsm_depth", "blur_ao", "?coarse_e_ind",
-                           NULL},
+                           "?rsm_position", "?rsm_normal", "?rsm_flux", "?rsm_packed", "rsm_depth", "blur_ao",
+                           "?coarse_e_ind", NULL},
      lighting_px, NULL},
     {"lighting", "indirect", 4,
-     (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "rsm_position", "rsm_normal",
-                           "rsm_flux", "?coarse_e_ind", NULL},
+     (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "?rsm_position", "?rsm_normal",
+                           "?rsm_flux", "?rsm_packed", "?coarse_e_ind", NULL},
      indirect_px, NULL, 0, {0, 0}, 1},
     {"lighting", "regather", 1,
-     (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "rsm_position", "rsm_normal",
-                           "rsm_flux", "?coarse_e_ind", NULL},
+     (const char *const[]){"g_position", "g_normal", "g_lightpos", "g_depth", "?rsm_position", "?rsm_normal",
+                           "?rsm_flux", "?rsm_packed", "?coarse_e_ind", NULL},
      regather_px, NULL, 0, {0, 0}, 1},
 };
 enum { N_IMPLS = (int)RS_COUNT(ref_impls) };
@@ -548,6 +595,7 @@ static const ref_sampler ref_samplers[] = {
     {"rsm_position", 4, IN_FIELD(r_position)},
     {"rsm_normal", 4, IN_FIELD(r_normal)},
     {"rsm_flux", 4, IN_FIELD(r_flux)},
+    {"rsm_packed", 4, IN_FIELD(r_packed)},
     {"rsm_depth", 1, IN_FIELD(r_depth)},
     {"ssao_ao", 1, IN_FIELD(ssao)},
     {"blur_ao", 1, IN_FIELD(ao)},
@@ -744,6 +792,7 @@ typedef struct ref_state {
     float *layer[RT_MAX_PASSES][RT_MAX_ATTACHMENTS]; /* memory-order copies of those outputs */
     int bound[N_SAMPLERS][2];                        /* (pass, output) of each sampler, or -1 */
     int size_w[N_SIZE_KINDS], size_h[N_SIZE_KINDS];  /* the run's extent of each pass size kind */
+    int unpack_src[3][2]; /* packed: (pass, output) of rsm.position/normal/flux to check against, or -1 */
 } ref_state;
 
 static void state_free(ref_state *s)
@@ -828,6 +877,46 @@ static int bind_sampler(ref_state *s, int p, const char *name)
     return RS_ERR;
 }
 
+static int pass_input(const rt_pass_desc *pd, const char *sampler)
+{
+    for (int i = 0; i < pd->n_inputs; i++)
+        if (!strcmp(pd->inputs[i].sampler, sampler))
+            return i;
+    return -1;
+}
+
+/* A gathering CPU pass P reads the RSM as the separate rsm_position/normal/
+ * flux or as rsm_packed (attachments.rsm); with packed, the producing pass's
+ * position/normal/flux (saved as ever) are read too, to check the unpacking. */
+static int plan_rsm(ref_state *s, int p, const ref_impl *im)
+{
+    int gathers = 0;
+    for (const char *const *n = im->samplers; *n; n++)
+        gathers |= !strcmp(*n, "?rsm_packed");
+    const rt_pass_desc *pd = &s->m.passes[p];
+    const int pk = pass_input(pd, "rsm_packed");
+    if (!gathers || pk >= 0) {
+        static const char *const names[3] = {"position", "normal", "flux"};
+        for (int k = 0; gathers && k < 3; k++) {
+            const int src = pd->inputs[pk].pass, a = rt_manifest_attachment(&s->m.passes[src], names[k]);
+            if (a >= 0 && rt_format_channels(s->m.passes[src].outputs[a].format) == 4) {
+                s->unpack_src[k][0] = src;
+                s->unpack_src[k][1] = a;
+                s->need[src] |= 1u << a;
+            }
+        }
+        return RS_OK;
+    }
+    static const char *const sep[3] = {"rsm_position", "rsm_normal", "rsm_flux"};
+    for (int k = 0; k < 3; k++)
+        if (pass_input(pd, sep[k]) < 0) {
+            rs_error("%s/manifest.json: pass '%s': no input %s (or rsm_packed), which its CPU reference reads",
+                     s->shaders, pd->name, sep[k]);
+            return RS_ERR;
+        }
+    return RS_OK;
+}
+
 /* Plans ref_impls[K] for pass P: the output it compares and the inputs it
  * reads. */
 static int plan_impl(ref_state *s, int p, int k)
@@ -846,7 +935,7 @@ static int plan_impl(ref_state *s, int p, int k)
     for (const char *const *n = im->samplers; *n; n++)
         if (bind_sampler(s, p, *n) != RS_OK)
             return RS_ERR;
-    return RS_OK;
+    return plan_rsm(s, p, im);
 }
 
 /* Which passes of the manifest have a CPU implementation, and which of the
@@ -855,6 +944,8 @@ static int plan_passes(ref_state *s)
 {
     for (int k = 0; k < N_SAMPLERS; k++)
         s->bound[k][0] = s->bound[k][1] = -1;
+    for (int k = 0; k < 3; k++)
+        s->unpack_src[k][0] = s->unpack_src[k][1] = -1;
     for (int p = 0; p < s->m.n_passes; p++) {
         const ref_impl *im = s->impl[p] = impl_named(s->m.passes[p].name);
         if (!im)
@@ -1004,6 +1095,48 @@ static void ctx_init(const ref_state *s, ref_ctx *c)
         }
     }
     rs_ref_frame_fill(&s->sc, c->v, c->in.w, c->in.h, &c->f);
+    if (c->in.r_packed) { /* the gather's reading of rsm.packed, once */
+        const long n = (long)c->in.rsm_size * c->in.rsm_size;
+        c->unpacked = rs_malloc(sizeof(float) * (size_t)n * 12);
+        float *pos = c->unpacked, *nrm = pos + n * 4, *flux = nrm + n * 4;
+        for (long t = 0; t < n; t++)
+            rs_ref_rsm_unpack(c->in.r_packed, c->in.rsm_size, t, &c->f, pos + t * 4, nrm + t * 4, flux + t * 4);
+        c->in.r_position = pos;
+        c->in.r_normal = nrm;
+        c->in.r_flux = flux;
+    }
+}
+
+/* The packed RSM unpacked against the rsm pass's own position, normal and
+ * flux where the run has them (texels the rsm pass drew, a of flux = 1):
+ * the largest position error over the largest |position| (relative), of a
+ * normal component, and of a flux channel over the largest flux. */
+static int unpack_check(const ref_state *s, const ref_ctx *c, double err[3])
+{
+    const float *ref[3];
+    for (int k = 0; k < 3; k++) {
+        if (!c->unpacked || s->unpack_src[k][0] < 0)
+            return 0;
+        ref[k] = s->layer[s->unpack_src[k][0]][s->unpack_src[k][1]];
+    }
+    const long n = (long)c->in.rsm_size * c->in.rsm_size;
+    double pmax = 0, fmax_ = 0;
+    err[0] = err[1] = err[2] = 0;
+    for (long t = 0; t < n; t++) {
+        if (ref[2][t * 4 + 3] != 1.0f)
+            continue;
+        for (int ch = 0; ch < 3; ch++) {
+            const long i = t * 4 + ch;
+            pmax = fmax(pmax, fabs(ref[0][i]));
+            fmax_ = fmax(fmax_, fabs(ref[2][i]));
+            err[0] = fmax(err[0], fabs((double)c->in.r_position[i] - ref[0][i]));
+            err[1] = fmax(err[1], fabs((double)c->in.r_normal[i] - ref[1][i]));
+            err[2] = fmax(err[2], fabs((double)c->in.r_flux[i] - ref[2][i]));
+        }
+    }
+    err[0] /= pmax > 0 ? pmax : 1;
+    err[2] /= fmax_ > 0 ? fmax_ : 1;
+    return 1;
 }
 
 /* ------------------------------------------------------------ recompute */
@@ -1028,7 +1161,15 @@ typedef struct ref_work {
     long n; /* screen pixels compared */
     rs_diff_row rows[RT_MAX_PASSES * 2];
     rs_diff_result r;
+    int unpacked;          /* the unpack check ran (attachments.rsm = packed) */
+    double unpack_err[3];  /* its position (relative), normal, flux (relative) errors */
+    int unpack_over;       /* one of them over UNPACK_TOL */
 } ref_work;
+
+/* The unpack check's limits: float rounding of the position (light z and
+ * the texel matrix), a 12-bit octahedral normal against rgba16f, a 12-bit
+ * albedo against the rgba16f flux */
+static const double UNPACK_TOL[3] = {1e-5, 2e-3, 2e-3};
 
 static void work_free(ref_work *w)
 {
@@ -1133,6 +1274,9 @@ static void work_run(const ref_state *s, const ref_args *a, const rs_tol_table *
         rs_warn("%s: gbuffer lightpos differs by %.3g from the light matrix of %s: the scene or the "
                 "scene loader changed since the run, the recomputed uniforms may not match",
                 a->run, lp_err, s->scene);
+    w->unpacked = unpack_check(s, &c, w->unpack_err);
+    for (int k = 0; w->unpacked && k < 3; k++)
+        w->unpack_over |= w->unpack_err[k] > UNPACK_TOL[k];
     for (int p = 0; p < s->m.n_passes; p++)
         for (int k = 0; k < N_IMPLS; k++) {
             if (!s->use[p][k])
@@ -1155,6 +1299,7 @@ static void work_run(const ref_state *s, const ref_args *a, const rs_tol_table *
     snprintf(w->r.info_b, sizeof(w->r.info_b), w->full ? "all %ld pixels" : "%ld sampled pixels, seed %llu",
              w->n, (unsigned long long)a->seed);
     rs_diff_summarize(&w->r);
+    free(c.unpacked);
 }
 
 /* ------------------------------------------------------------ outputs */
@@ -1330,6 +1475,11 @@ static void print_summary(const ref_state *s, const ref_work *w)
     double secs = 0;
     for (int i = 0; i < w->n_jobs; i++)
         secs += w->job[i].secs;
+    if (w->unpacked)
+        printf("ref: rsm.packed unpacked against rsm.position/normal/flux: position %.3g (relative, limit %g), "
+               "normal %.3g (limit %g), flux %.3g (relative, limit %g): %s\n",
+               w->unpack_err[0], UNPACK_TOL[0], w->unpack_err[1], UNPACK_TOL[1], w->unpack_err[2], UNPACK_TOL[2],
+               w->unpack_over ? "FAIL" : "PASS");
     printf("ref: %s (%.2fs CPU)\n", w->full ? "all pixels" : "sampled pixels", secs);
     printf("ref:");
     for (int i = 0; i < w->n_jobs; i++) {
@@ -1361,7 +1511,7 @@ int ref_main(int argc, char **argv)
     if (a.out && write_outputs(&s, &a, &w) != RS_OK)
         goto done;
     print_summary(&s, &w);
-    rc = w.r.n_over ? 1 : 0;
+    rc = w.r.n_over || w.unpack_over ? 1 : 0;
 done:
     work_free(&w);
     state_free(&s);

@@ -26,6 +26,10 @@ typedef struct rs_ref_inputs {
     /* RSM (rsm_size x rsm_size) */
     int rsm_size;
     const float *r_position, *r_normal, *r_flux, *r_depth;
+    /* attachments.rsm = packed: rsm.packed (light z, octahedral normal
+     * 2 x 12 bits, albedo 3 x 12 bits; templates/rsm.frag), which
+     * rs_ref_rsm_unpack turns into r_position/r_normal/r_flux; else NULL */
+    const float *r_packed;
     /* ao inputs */
     const float *ssao; /* the ssao pass output (input of blur) */
     const float *ao;   /* the blur pass output (input of lighting) */
@@ -59,6 +63,16 @@ float rs_ref_blur_pixel(const float *ao, const float *depth, int w, int h, int s
  * (u, v, z, inside) and unit normal N, per pcss.mode. */
 float rs_ref_shadow(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,
                     const float lp[4], const float n[3]);
+/* The gather's view of RSM texel T of PACKED (rsm_size square, 4 floats a
+ * texel), as templates/rsm_gather.glsl rsm_unpack decodes it: world position
+ * rsm_texel_to_world * (tx, ty, z, 1), unit normal, flux E_L * albedo; rgba
+ * each, a = 1 / 0 / 1 as rsm.frag writes position, normal and flux. */
+void rs_ref_rsm_unpack(const float *packed, int rsm_size, long t, const rs_frame_ubo *f, float pos[4],
+                       float nrm[4], float flux[4]);
+/* rsm.frag's packing of normal N (unit) and ALBEDO into the y, z, w of a
+ * packed texel (x, the light depth, is the caller's). */
+void rs_ref_rsm_pack(const float n[3], const float albedo[3], float out[3]);
+
 /* RSM one-bounce irradiance E_ind (before rsm.intensity and albedo) at world
  * position X with unit normal N, light uv UV. Zero when rsm.enabled is false. */
 void rs_ref_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, const rs_variant *v, const rs_bake *b,

@@ -7,6 +7,7 @@
  *   key                     type   default  range
  *   attachments.lightpos    enum   rgba32f  rgba32f|rgba16f  gbuffer.lightpos format
  *   attachments.position    enum   rgba32f  rgba32f|rgba16f  gbuffer/rsm position format
+ *   attachments.rsm         enum   separate separate|packed  the RSM layout the gather reads
  *   blur.size               int    4        1..15
  *   lighting.ambient        float  0.3      [0, 1000]
  *   pcss.bias_min           float  0.0015   [0, 1]        light-depth units
@@ -72,10 +73,12 @@ typedef struct param {
 static const char *const weighting_names[] = {"paper", "uniform", NULL};
 static const char *const pcss_mode_names[] = {"pcss", "pcf", "hard", "off", NULL};
 static const char *const att_format_names[] = {"rgba32f", "rgba16f", NULL};
+static const char *const rsm_layout_names[] = {"separate", "packed", NULL};
 
 _Static_assert(sizeof(rs_weighting) == sizeof(int), "enum size");
 _Static_assert(sizeof(rs_pcss_mode) == sizeof(int), "enum size");
 _Static_assert(sizeof(rs_att_format) == sizeof(int), "enum size");
+_Static_assert(sizeof(rs_rsm_layout) == sizeof(int), "enum size");
 
 #define OFF(f) offsetof(rs_variant, f)
 #define SEED_MAX 4294967295.0
@@ -85,6 +88,7 @@ _Static_assert(sizeof(rs_att_format) == sizeof(int), "enum size");
 static const param params[] = {
     {"attachments.lightpos", T_ENUM, OFF(att_lightpos), RS_ATT_RGBA32F, 0, 0, 0, 0, att_format_names, 1},
     {"attachments.position", T_ENUM, OFF(att_position), RS_ATT_RGBA32F, 0, 0, 0, 0, att_format_names, 1},
+    {"attachments.rsm", T_ENUM, OFF(att_rsm), RS_RSM_SEPARATE, 0, 0, 0, 0, rsm_layout_names, 1},
     {"blur.size", T_INT, OFF(blur_size), 4, 1, 15, 0, 0, NULL},
     {"lighting.ambient", T_FLOAT, OFF(lighting_ambient), 0.3, 0, 1000, 0, 0, NULL},
     {"pcss.bias_min", T_FLOAT, OFF(pcss_bias_min), 0.0015, 0, 1, 0, 0, NULL},
@@ -453,6 +457,16 @@ int rs_variant_set(rs_variant *v, const char *key, const char *value, const char
         return RS_ERR;
     }
     return RS_OK;
+}
+
+int rs_variant_canonical_value(const char *key, const char *value, char *buf, size_t cap, char *err,
+                               size_t err_cap)
+{
+    rs_variant v;
+    rs_variant_defaults(&v);
+    if (set_key(&v, key, value, "variant", NULL, err, err_cap) != RS_OK)
+        return RS_ERR;
+    return rs_variant_value_text(&v, key, buf, cap);
 }
 
 int rs_variant_set_kv(rs_variant *v, const char *kv, const char *origin)

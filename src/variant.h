@@ -30,6 +30,10 @@ typedef enum { RS_WEIGHT_PAPER = 0, RS_WEIGHT_UNIFORM = 1 } rs_weighting;
 typedef enum { RS_PCSS_PCSS = 0, RS_PCSS_PCF = 1, RS_PCSS_HARD = 2, RS_PCSS_OFF = 3 } rs_pcss_mode;
 /* attachments.*: the format of a 4-channel attachment (docs/PERF.md §6). */
 typedef enum { RS_ATT_RGBA32F = 0, RS_ATT_RGBA16F = 1 } rs_att_format;
+/* attachments.rsm: what the RSM gather fetches (docs/PERF.md §12): the
+ * separate position/normal/flux attachments, or one rgba32f rsm.packed
+ * texel (light depth, octahedral normal, albedo) per sample. */
+typedef enum { RS_RSM_SEPARATE = 0, RS_RSM_PACKED = 1 } rs_rsm_layout;
 
 typedef struct rs_variant {
     /* rsm.* */
@@ -69,6 +73,7 @@ typedef struct rs_variant {
     /* attachments.* (structural, both modes; rs_variant_from_json: missing = default) */
     rs_att_format att_position; /* attachments.position: gbuffer.position and rsm.position, rgba32f */
     rs_att_format att_lightpos; /* attachments.lightpos: gbuffer.lightpos, rgba32f */
+    rs_rsm_layout att_rsm;      /* attachments.rsm: separate (the gather's layout, a pass-table condition) */
     /* blur.* / lighting.* */
     int blur_size;          /* blur.size, 4 */
     float lighting_ambient; /* lighting.ambient, 0.3 */
@@ -82,6 +87,11 @@ int rs_variant_preset(rs_variant *v, const char *name);
 int rs_variant_load_ini(rs_variant *v, const char *path);
 /* Applies one "key" = "value"; ORIGIN names where it came from. */
 int rs_variant_set(rs_variant *v, const char *key, const char *value, const char *origin);
+/* The canonical text (rs_variant_value_text) of VALUE for KEY ("on" ->
+ * "true"), printing nothing: RS_ERR with "variant: KEY=VALUE: reason, want
+ * RANGE" in ERR for an unknown key or a value KEY does not take. */
+int rs_variant_canonical_value(const char *key, const char *value, char *buf, size_t cap, char *err,
+                               size_t err_cap);
 /* Applies "key=value" (the --set form). */
 int rs_variant_set_kv(rs_variant *v, const char *kv, const char *origin);
 /* Cross-field checks after everything is applied. */
