@@ -278,8 +278,8 @@ void rs_ref_rsm_unpack(const float *packed, int rsm_size, long t, const rs_frame
     memcpy(nrm, n, sizeof n);
     nrm[3] = 0.0f;
     const float a[3] = {(float)(ab & 4095u), (float)(ab >> 12), (float)(unsigned)pk[3]};
-    for (int c = 0; c < 3; c++)
-        flux[c] = f->light_color[c] * (a[c] * (1.0f / 4095.0f));
+    for (int c = 0; c < 3; c++) /* rsm_gather's el = E_L / 4095, times the 12-bit albedo */
+        flux[c] = (f->light_color[c] * (1.0f / 4095.0f)) * a[c];
     flux[3] = 1.0f;
 }
 

@@ -15,14 +15,16 @@ vec3 rsm_oct_decode(vec2 e)
 }
 
 // RSM texel T from its one rsm.packed fetch (rsm.frag writes it): world
-// position XI (from the texel centre and the light depth), normal NI, flux PHI.
-void rsm_unpack(ivec2 t, out vec3 xi, out vec3 ni, out vec3 phi)
+// position XI (from the texel centre and the light depth: TW =
+// frame.rsm_texel_to_world), normal NI, flux PHI (EL = E_L / 4095). The
+// caller reads TW and EL once, before its loop.
+void rsm_unpack(ivec2 t, mat4 tw, vec3 el, out vec3 xi, out vec3 ni, out vec3 phi)
 {
     vec4 pk = texelFetch(rsm_packed, t, 0);
-    xi = (frame.rsm_texel_to_world * vec4(vec2(t), pk.x, 1.0)).xyz;
+    xi = (tw * vec4(vec2(t), pk.x, 1.0)).xyz;
     uint nb = uint(pk.y), ab = uint(pk.z);
     ni = rsm_oct_decode(vec2(uvec2(nb & 4095u, nb >> 12)) * (2.0 / 4095.0) - 1.0);
-    phi = frame.light_color.rgb * (vec3(uvec3(ab & 4095u, ab >> 12, uint(pk.w))) * (1.0 / 4095.0));
+    phi = el * vec3(uvec3(ab & 4095u, ab >> 12, uint(pk.w)));
 }
 #endif
 
@@ -34,6 +36,10 @@ vec3 rsm_gather(vec2 s, vec3 x, vec3 n)
     float dmin2 = dmin * dmin;
     ivec2 size = ivec2(frame.screen.z);
     vec3 sum = vec3(0.0);
+#if RSM_PACKED
+    mat4 tw = frame.rsm_texel_to_world;
+    vec3 el = frame.light_color.rgb * (1.0 / 4095.0);
+#endif
     for (int i = 0; i < RSM_SAMPLES; ++i) {
         vec2 si = s + RSM_RADIUS * RSM_POINTS[i];
         if (!uv_inside(si))
@@ -41,7 +47,7 @@ vec3 rsm_gather(vec2 s, vec3 x, vec3 n)
         ivec2 t = texel_of(si, size);
 #if RSM_PACKED
         vec3 xi, ni, phi;
-        rsm_unpack(t, xi, ni, phi);
+        rsm_unpack(t, tw, el, xi, ni, phi);
         vec3 r = x - xi;
         float d2 = max(dot(r, r), dmin2);
         sum += RSM_WEIGHTS[i] * phi * max(0.0, dot(ni, r)) * max(0.0, dot(n, -r)) / (d2 * d2);

@@ -85,14 +85,17 @@ static void check_manifest(const char *dir, const rs_variant *v, const gen_optio
     assert_string_equal(m.variant_key, key);
     assert_string_equal(m.generator_version, RS_VERSION);
     assert_int_equal(m.dynamic, o->dynamic);
-    /* the manifest carries the pass table, in its order */
-    assert_int_equal(m.n_passes, table.n_passes);
+    /* the manifest carries the pass table's rows of its variant (row
+     * conditions resolved), in its order */
+    gen_pass_table *sel = rs_malloc(sizeof *sel);
+    assert_int_equal(gen_pass_table_select(&table, v, sel), RS_OK);
+    assert_int_equal(m.n_passes, sel->n_passes);
     for (int i = 0; i < m.n_passes; i++) {
-        assert_string_equal(m.passes[i].name, table.passes[i].name);
-        assert_int_equal(rt_manifest_pass(&m, table.passes[i].name), i);
-        assert_int_equal(m.passes[i].draw, table.passes[i].draw);
-        assert_int_equal(m.passes[i].n_outputs, table.passes[i].n_outputs);
-        assert_int_equal(m.passes[i].n_inputs, table.passes[i].n_inputs);
+        assert_string_equal(m.passes[i].name, sel->passes[i].name);
+        assert_int_equal(rt_manifest_pass(&m, sel->passes[i].name), i);
+        assert_int_equal(m.passes[i].draw, sel->passes[i].draw);
+        assert_int_equal(m.passes[i].n_outputs, sel->passes[i].n_outputs);
+        assert_int_equal(m.passes[i].n_inputs, sel->passes[i].n_inputs);
         assert_non_null(m.passes[i].vert.glsl);
         assert_non_null(m.passes[i].frag.glsl);
         assert_true(m.passes[i].vert.spv_vk_words > 5 && m.passes[i].frag.spv_gl_words > 5);
@@ -113,6 +116,7 @@ static void check_manifest(const char *dir, const rs_variant *v, const gen_optio
             assert_null(m.passes[i].frag.glsl410);
         }
     }
+    free(sel);
     /* the bundled table's passes: formats and inputs as docs/manifest.md */
     int irsm = rt_manifest_pass(&m, "rsm"), igb = rt_manifest_pass(&m, "gbuffer"),
         issao = rt_manifest_pass(&m, "ssao"), iblur = rt_manifest_pass(&m, "blur"),
@@ -388,8 +392,9 @@ static void test_block_tables_match_c(void **state)
             assert_int_equal(gen_block_member_size(b, i), (int)b->members[i].c_size);
         }
     }
-    assert_int_equal(gen_frame_block.n_members, 10);
+    assert_int_equal(gen_frame_block.n_members, 11);
     assert_int_equal(gen_block_offset(&gen_frame_block, 9), 336);
+    assert_int_equal(gen_block_offset(&gen_frame_block, 10), 352); /* rsm_texel_to_world, a mat4 */
     gen_block m430 = gen_material_block;
     m430.rule = GEN_STD430;
     for (int i = 0; i < m430.n_members; i++)

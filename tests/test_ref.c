@@ -418,6 +418,74 @@ static void frame_uniforms(void **state)
     assert_float_equal(c[1] / c[3], 0, 1e-6);
 }
 
+/* attachments.rsm = packed: rsm.frag's packing (rs_ref_rsm_pack) and the
+ * gather's unpacking (rs_ref_rsm_unpack) round-trip; the position comes
+ * back at the texel's centre (the light matrix maps it to that texel, at
+ * the stored depth). */
+static void rsm_pack_roundtrip(void **state)
+{
+    (void)state;
+    rs_scene sc;
+    memset(&sc, 0, sizeof(sc));
+    float eye[3] = {0, 1, 3.4f}, tgt[3] = {0, 1, 0}, up[3] = {0, 1, 0}, d[3] = {0.3f, -1.0f, 0.2f};
+    memcpy(sc.eye, eye, sizeof(eye));
+    memcpy(sc.target, tgt, sizeof(tgt));
+    memcpy(sc.up, up, sizeof(up));
+    rs_vec3_normalize(d);
+    memcpy(sc.light_dir, d, sizeof(d));
+    sc.light_center[1] = 1.0f;
+    sc.light_color[0] = 2.0f;
+    sc.light_color[1] = 3.0f;
+    sc.light_color[2] = 4.0f;
+    sc.fov = 40;
+    sc.znear = 0.1f;
+    sc.zfar = 20;
+    sc.radius = 2;
+    sc.light_width = 4;
+    sc.light_depth = 6;
+    rs_variant v;
+    rs_variant_defaults(&v);
+    v.rsm_size = 96;
+    rs_frame_ubo f;
+    rs_ref_frame_fill(&sc, &v, 64, 64, &f);
+    const int n = v.rsm_size;
+    float *pk = calloc((size_t)n * n * 4, sizeof(float));
+    assert_non_null(pk);
+    uint32_t st = 12345;
+    double worst_n = 0, worst_a = 0;
+    for (long t = 0; t < (long)n * n; t++) {
+        float nn[3], alb[3];
+        for (int k = 0; k < 3; k++) {
+            st = st * 1664525u + 1013904223u;
+            nn[k] = (float)(st >> 8) / 16777216.0f * 2.0f - 1.0f;
+            st = st * 1664525u + 1013904223u;
+            alb[k] = (float)(st >> 8) / 16777216.0f;
+        }
+        if (t % 7 == 0)
+            nn[0] = nn[1] = 0.0f; /* the poles */
+        rs_vec3_normalize(nn);
+        pk[t * 4] = 0.05f + 0.9f * (float)(t % 11) / 10.0f;
+        rs_ref_rsm_pack(nn, alb, pk + t * 4 + 1);
+        float pos[4], nrm[4], flux[4];
+        rs_ref_rsm_unpack(pk, n, t, &f, pos, nrm, flux);
+        for (int k = 0; k < 3; k++) {
+            worst_n = fmax(worst_n, fabs(nrm[k] - nn[k]));
+            worst_a = fmax(worst_a, fabs(flux[k] / sc.light_color[k] - alb[k]));
+        }
+        assert_float_equal(pos[3], 1.0f, 0);
+        assert_float_equal(flux[3], 1.0f, 0);
+        float c[4];
+        rs_mat4_mul_vec4(f.light_view_proj, pos, c);
+        const float u = (c[0] / c[3] * 0.5f + 0.5f) * (float)n, w = (c[1] / c[3] * 0.5f + 0.5f) * (float)n;
+        assert_float_equal(u, (float)(t % n) + 0.5f, 1e-3);
+        assert_float_equal(w, (float)(t / n) + 0.5f, 1e-3);
+        assert_float_equal(c[2] / c[3], pk[t * 4], 1e-6);
+    }
+    free(pk);
+    assert_true(worst_n < 1.5e-3);              /* 12-bit octahedral: ~7e-4 measured */
+    assert_true(worst_a <= 0.5 / 4095 + 1e-6); /* 12-bit albedo: half a step */
+}
+
 /* `rsmc ref` recomputes the screen-space passes and leaves the others (the
  * scene passes, a post pass such as tonemap) to the GPU as "no CPU
  * implementation" instead of failing on them. */
@@ -443,6 +511,7 @@ int main(void)
         cmocka_unit_test(pcss_lit_and_blocked),
         cmocka_unit_test(rsm_gather),
         cmocka_unit_test(frame_uniforms),
+        cmocka_unit_test(rsm_pack_roundtrip),
         cmocka_unit_test(cpu_pass_table),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

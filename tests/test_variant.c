@@ -166,7 +166,8 @@ static void test_keys_sorted_and_complete(void **state)
                                        "blur.size",
                                        "lighting.ambient",
                                        "attachments.position",
-                                       "attachments.lightpos"};
+                                       "attachments.lightpos",
+                                       "attachments.rsm"};
     const char *const *k = rs_variant_keys();
     int n = 0;
     for (; k[n]; n++)
@@ -400,8 +401,9 @@ static void test_json_round_trip(void **state)
     /* sorted */
     assert_true(
         strncmp(text,
-                "{\"attachments.lightpos\":\"rgba32f\",\"attachments.position\":\"rgba32f\",\"blur.size\":4,",
-                81) == 0);
+                "{\"attachments.lightpos\":\"rgba32f\",\"attachments.position\":\"rgba32f\","
+                "\"attachments.rsm\":\"separate\",\"blur.size\":4,",
+                110) == 0);
 
     /* printed and parsed back */
     cJSON *parsed = cJSON_Parse(text);
@@ -500,7 +502,10 @@ static void test_json_errors(void **state)
     rs_variant_set_kv(&v, "ssao.scale=0.5", NULL);
     rs_variant_set_kv(&v, "attachments.position=rgba16f", NULL);
     rs_variant_set_kv(&v, "attachments.lightpos=rgba16f", NULL);
+    rs_variant_set_kv(&v, "attachments.rsm=packed", NULL);
+    assert_int_equal(v.att_rsm, RS_RSM_PACKED);
     j = rs_variant_to_json(&v);
+    cJSON_DeleteItemFromObject(j, "attachments.rsm");
     cJSON_DeleteItemFromObject(j, "ssao.scale");
     cJSON_DeleteItemFromObject(j, "attachments.position");
     cJSON_DeleteItemFromObject(j, "attachments.lightpos");
@@ -509,7 +514,21 @@ static void test_json_errors(void **state)
     assert_true(w.ssao_scale == 1.0f);
     assert_int_equal(w.att_position, RS_ATT_RGBA32F);
     assert_int_equal(w.att_lightpos, RS_ATT_RGBA32F);
+    assert_int_equal(w.att_rsm, RS_RSM_SEPARATE);
     cJSON_Delete(j);
+
+    /* the pass table's conditions: a value's canonical text, quietly */
+    char txt[64], err[256];
+    assert_int_equal(rs_variant_canonical_value("attachments.rsm", "packed", txt, sizeof txt, err, sizeof err), RS_OK);
+    assert_string_equal(txt, "packed");
+    assert_int_equal(rs_variant_canonical_value("rsm.enabled", "on", txt, sizeof txt, err, sizeof err), RS_OK);
+    assert_string_equal(txt, "true");
+    assert_int_equal(rs_variant_canonical_value("attachments.rsm", "pack", txt, sizeof txt, err, sizeof err),
+                     RS_ERR);
+    assert_non_null(strstr(err, "attachments.rsm=pack: unknown value, want separate|packed"));
+    assert_int_equal(rs_variant_canonical_value("attachments.rms", "packed", txt, sizeof txt, err, sizeof err),
+                     RS_ERR);
+    assert_non_null(strstr(err, "unknown key 'attachments.rms'"));
 }
 
 static void test_canonical(void **state)
@@ -521,7 +540,8 @@ static void test_canonical(void **state)
     char *b = rs_variant_canonical(&v);
     assert_string_equal(a, b);
     const char *head =
-        "attachments.lightpos=rgba32f\nattachments.position=rgba32f\nblur.size=4\nlighting.ambient=0.3\n";
+        "attachments.lightpos=rgba32f\nattachments.position=rgba32f\nattachments.rsm=separate\nblur.size=4\n"
+        "lighting.ambient=0.3\n";
     assert_true(strncmp(a, head, strlen(head)) == 0);
     assert_non_null(strstr(a, "\nrsm.samples=151\n"));
     assert_non_null(strstr(a, "\nrsm.radius=0.09\n"));
@@ -531,7 +551,7 @@ static void test_canonical(void **state)
     int lines = 0;
     for (const char *c = a; *c; c++)
         lines += *c == '\n';
-    assert_int_equal(lines, 32);
+    assert_int_equal(lines, 33);
     assert_int_equal(rs_variant_set_kv(&v, "rsm.samples=150", NULL), RS_OK);
     char *c = rs_variant_canonical(&v);
     assert_string_not_equal(a, c);

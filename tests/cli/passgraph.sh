@@ -155,5 +155,25 @@ fresh; edit "frag = blur.frag" "frag = blurr.frag"; n=$(line_of 'blurr.frag')
 bad_table "a missing template" "passes.ini:$n: frag = blurr.frag: no such template"
 fresh; edit "frag = blur.frag" "fragment = blur.frag"; n=$(line_of 'fragment = ')
 bad_table "an unknown key" "passes.ini:$n: fragment = blur.frag: unknown key"
+# row conditions (if KEY = VALUE): an unknown key or value, a malformed
+# condition, and a row its variant keeps reading an output the variant drops
+fresh; edit "output = packed rgba32f 0 if attachments.rsm = packed" "output = packed rgba32f 0 if attachments.rms = packed"
+n=$(line_of 'attachments.rms')
+bad_table "a condition on an unknown variant key" \
+    "passes.ini:$n: output = packed rgba32f 0 if attachments.rms = packed: condition attachments.rms = packed: unknown variant key"
+fresh; edit "input = rsm_packed rsm.packed if attachments.rsm = packed" "input = rsm_packed rsm.packed if attachments.rsm = pakced"
+n=$(line_of 'pakced')
+bad_table "a condition value the key does not take" \
+    "passes.ini:$n: input = rsm_packed rsm.packed if attachments.rsm = pakced: condition attachments.rsm = pakced: .*unknown value, want separate.packed"
+fresh; edit "output = packed rgba32f 0 if attachments.rsm = packed" "output = packed rgba32f 0 if attachments.rsm packed"
+n=$(line_of 'if attachments.rsm packed')
+bad_table "a condition without '='" "passes.ini:$n: output = packed rgba32f 0 if attachments.rsm packed: condition 'if attachments.rsm packed': want 'if KEY = VALUE'"
+fresh; edit "output = packed rgba32f 0 if attachments.rsm = packed" "output = packed rgba32f 0 if attachments.rsm = separate"
+n=$(line_of 'input = rsm_packed')
+check_err "a packed variant reading the output its table keeps for separate" \
+    "passes.ini:$n: input = rsm_packed rsm.packed: unknown attachment: pass 'rsm' writes no 'packed'" \
+    env RSMC_TEMPLATES="$T/badtpl" "$RSMC" gen --no-cache --set attachments.rsm=packed -o "$T/bad-out"
+check_exit "the same table generates the separate variant" 0 env RSMC_TEMPLATES="$T/badtpl" "$RSMC" gen \
+    --no-cache --set rsm.size=64 --set rsm.samples=8 -o "$T/cond-sep"
 fresh; rm "$T/badtpl/passes.ini"
 bad_table "no pass table" "badtpl/passes.ini: cannot read: no pass table"
