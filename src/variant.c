@@ -158,10 +158,12 @@ static const char *const preset_seed[] = {
 
 /* The "fast" preset (SPEC §4): the seed preset's sample counts, with the
  * indirect term and SSAO at half resolution (docs/PERF.md, "Indirect light
- * at reduced resolution", has the measured quality and frame time). */
+ * at reduced resolution", has the measured quality and frame time) and the
+ * gather reading one packed RSM texel a sample (docs/PERF.md §12). */
 static const char *const preset_fast[] = {
     "rsm.scale=0.5",
     "ssao.scale=0.5",
+    "attachments.rsm=packed",
     NULL,
 };
 

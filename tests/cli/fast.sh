@@ -19,6 +19,10 @@ check "fast bakes RSM_DIV 2 into indirect and lighting" bash -c "
     grep -q 'const int RSM_DIV = 2;' '$T/fast/glsl/indirect.frag' &&
     grep -q 'const int RSM_DIV = 2;' '$T/fast/glsl/lighting.frag' &&
     grep -q 'const int RSM_DIV = 1;' '$T/seed/glsl/lighting.frag'"
+check "fast gathers from the packed RSM, seed from the separate one (docs/PERF.md §12)" bash -c "
+    grep -q '#define RSM_PACKED 1' '$T/fast/glsl/indirect.frag' &&
+    grep -q '#define RSM_PACKED 1' '$T/fast/glsl/lighting.frag' &&
+    grep -q '#define RSM_PACKED 0' '$T/seed/glsl/lighting.frag'"
 
 for be in gl vk gl-spirv; do
     extra=(); [ "$be" = vk ] && extra=(--validate)
