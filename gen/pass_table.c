@@ -110,7 +110,8 @@ static int parse_cond(const char *key, const char *v, char *row, size_t rcap, ge
 static int cond_met(const gen_cond *c, const rs_variant *v)
 {
     char txt[64] = "";
-    return !c->key[0] || (rs_variant_value_text(v, c->key, txt, sizeof txt) == RS_OK && !strcmp(txt, c->value));
+    return !c->key[0] ||
+           (rs_variant_value_text(v, c->key, txt, sizeof txt) == RS_OK && !strcmp(txt, c->value));
 }
 
 static int parse_draw(gen_pass_info *p, const char *v, const char *where, char *err, size_t cap)

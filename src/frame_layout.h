@@ -35,7 +35,7 @@
      * in uv), w = scene ambient scale (multiplies lighting.ambient) */                                      \
     X(float, rsm_params, 4, vec4, "x = R, y = PCSS k, z = one RSM texel (uv), w = ambient scale")            \
     /* x = width, y = height, z = rsm size, w = 0 */                                                         \
-    X(int32_t, screen, 4, ivec4, "x = width, y = height, z = rsm size")                                     \
+    X(int32_t, screen, 4, ivec4, "x = width, y = height, z = rsm size")                                      \
     /* RSM texel (tx, ty) at light depth z -> world: inverse(light_view_proj)                                \
      * * (ndc of the texel centre, z, 1), computed in double (attachments.rsm =                              \
      * packed: the gather's position from rsm.packed; docs/PERF.md s.12) */                                  \

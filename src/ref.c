@@ -910,8 +910,9 @@ static int plan_rsm(ref_state *s, int p, const ref_impl *im)
     static const char *const sep[3] = {"rsm_position", "rsm_normal", "rsm_flux"};
     for (int k = 0; k < 3; k++)
         if (pass_input(pd, sep[k]) < 0) {
-            rs_error("%s/manifest.json: pass '%s': no input %s (or rsm_packed), which its CPU reference reads",
-                     s->shaders, pd->name, sep[k]);
+            rs_error(
+                "%s/manifest.json: pass '%s': no input %s (or rsm_packed), which its CPU reference reads",
+                s->shaders, pd->name, sep[k]);
             return RS_ERR;
         }
     return RS_OK;
@@ -1100,7 +1101,8 @@ static void ctx_init(const ref_state *s, ref_ctx *c)
         c->unpacked = rs_malloc(sizeof(float) * (size_t)n * 12);
         float *pos = c->unpacked, *nrm = pos + n * 4, *flux = nrm + n * 4;
         for (long t = 0; t < n; t++)
-            rs_ref_rsm_unpack(c->in.r_packed, c->in.rsm_size, t, &c->f, pos + t * 4, nrm + t * 4, flux + t * 4);
+            rs_ref_rsm_unpack(c->in.r_packed, c->in.rsm_size, t, &c->f, pos + t * 4, nrm + t * 4,
+                              flux + t * 4);
         c->in.r_position = pos;
         c->in.r_normal = nrm;
         c->in.r_flux = flux;
@@ -1161,9 +1163,9 @@ typedef struct ref_work {
     long n; /* screen pixels compared */
     rs_diff_row rows[RT_MAX_PASSES * 2];
     rs_diff_result r;
-    int unpacked;          /* the unpack check ran (attachments.rsm = packed) */
-    double unpack_err[3];  /* its position (relative), normal, flux (relative) errors */
-    int unpack_over;       /* one of them over UNPACK_TOL */
+    int unpacked;         /* the unpack check ran (attachments.rsm = packed) */
+    double unpack_err[3]; /* its position (relative), normal, flux (relative) errors */
+    int unpack_over;      /* one of them over UNPACK_TOL */
 } ref_work;
 
 /* The unpack check's limits: float rounding of the position (light z and
@@ -1476,10 +1478,11 @@ static void print_summary(const ref_state *s, const ref_work *w)
     for (int i = 0; i < w->n_jobs; i++)
         secs += w->job[i].secs;
     if (w->unpacked)
-        printf("ref: rsm.packed unpacked against rsm.position/normal/flux: position %.3g (relative, limit %g), "
-               "normal %.3g (limit %g), flux %.3g (relative, limit %g): %s\n",
-               w->unpack_err[0], UNPACK_TOL[0], w->unpack_err[1], UNPACK_TOL[1], w->unpack_err[2], UNPACK_TOL[2],
-               w->unpack_over ? "FAIL" : "PASS");
+        printf(
+            "ref: rsm.packed unpacked against rsm.position/normal/flux: position %.3g (relative, limit %g), "
+            "normal %.3g (limit %g), flux %.3g (relative, limit %g): %s\n",
+            w->unpack_err[0], UNPACK_TOL[0], w->unpack_err[1], UNPACK_TOL[1], w->unpack_err[2], UNPACK_TOL[2],
+            w->unpack_over ? "FAIL" : "PASS");
     printf("ref: %s (%.2fs CPU)\n", w->full ? "all pixels" : "sampled pixels", secs);
     printf("ref:");
     for (int i = 0; i < w->n_jobs; i++) {

@@ -482,7 +482,7 @@ static void rsm_pack_roundtrip(void **state)
         assert_float_equal(c[2] / c[3], pk[t * 4], 1e-6);
     }
     free(pk);
-    assert_true(worst_n < 1.5e-3);              /* 12-bit octahedral: ~7e-4 measured */
+    assert_true(worst_n < 1.5e-3);             /* 12-bit octahedral: ~7e-4 measured */
     assert_true(worst_a <= 0.5 / 4095 + 1e-6); /* 12-bit albedo: half a step */
 }
 

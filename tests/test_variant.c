@@ -402,11 +402,10 @@ static void test_json_round_trip(void **state)
     assert_non_null(strstr(text, "\"pcss.mode\":\"off\","));
     assert_non_null(strstr(text, "\"ssao.seed\":4000000000}"));
     /* sorted */
-    assert_true(
-        strncmp(text,
-                "{\"attachments.lightpos\":\"rgba32f\",\"attachments.position\":\"rgba32f\","
-                "\"attachments.rsm\":\"separate\",\"blur.size\":4,",
-                110) == 0);
+    assert_true(strncmp(text,
+                        "{\"attachments.lightpos\":\"rgba32f\",\"attachments.position\":\"rgba32f\","
+                        "\"attachments.rsm\":\"separate\",\"blur.size\":4,",
+                        110) == 0);
 
     /* printed and parsed back */
     cJSON *parsed = cJSON_Parse(text);
@@ -522,15 +521,17 @@ static void test_json_errors(void **state)
 
     /* the pass table's conditions: a value's canonical text, quietly */
     char txt[64], err[256];
-    assert_int_equal(rs_variant_canonical_value("attachments.rsm", "packed", txt, sizeof txt, err, sizeof err), RS_OK);
+    assert_int_equal(
+        rs_variant_canonical_value("attachments.rsm", "packed", txt, sizeof txt, err, sizeof err), RS_OK);
     assert_string_equal(txt, "packed");
-    assert_int_equal(rs_variant_canonical_value("rsm.enabled", "on", txt, sizeof txt, err, sizeof err), RS_OK);
+    assert_int_equal(rs_variant_canonical_value("rsm.enabled", "on", txt, sizeof txt, err, sizeof err),
+                     RS_OK);
     assert_string_equal(txt, "true");
     assert_int_equal(rs_variant_canonical_value("attachments.rsm", "pack", txt, sizeof txt, err, sizeof err),
                      RS_ERR);
     assert_non_null(strstr(err, "attachments.rsm=pack: unknown value, want separate|packed"));
-    assert_int_equal(rs_variant_canonical_value("attachments.rms", "packed", txt, sizeof txt, err, sizeof err),
-                     RS_ERR);
+    assert_int_equal(
+        rs_variant_canonical_value("attachments.rms", "packed", txt, sizeof txt, err, sizeof err), RS_ERR);
     assert_non_null(strstr(err, "unknown key 'attachments.rms'"));
 }
 

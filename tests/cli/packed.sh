@@ -70,7 +70,7 @@ for run in pk-gl pk-vk pkh-vk; do
 done
 
 # packed vs separate: diff's PSNR of lighting.indirect and lighting.color.
-# Measured 2026 at this size: 88 dB and 94 dB (docs/PERF.md §12); the
+# Measured 2026 at this size: 90.5 dB and 95.3 dB (docs/PERF.md §12); the
 # floors leave a wide margin. diff fails the run on the attachment only one
 # side has (rsm.packed), so the PSNRs are read from the table.
 "$RSMC" diff "$T/sep-gl" "$T/pk-gl" >"$T/sp.out" 2>&1
