@@ -39,8 +39,8 @@ void rs_frame_fill(const rs_scene *s, const rs_variant *v, int w, int h, rs_fram
      * inverse(light_view_proj) * T * (tx, ty, z, 1), T that affine map */
     double inv[16], sz = (double)v->rsm_size;
     rs_mat4_invert_d(f->light_view_proj, inv);
-    const double k = 2.0 / sz, c = 1.0 / sz - 1.0;
-    const double T[16] = {k, 0, 0, 0, 0, k, 0, 0, 0, 0, 1, 0, c, c, 0, 1}; /* column-major */
+    const double scale = 2.0 / sz, shift = 1.0 / sz - 1.0;
+    const double T[16] = {scale, 0, 0, 0, 0, scale, 0, 0, 0, 0, 1, 0, shift, shift, 0, 1}; /* column-major */
     for (int c = 0; c < 4; c++)
         for (int r = 0; r < 4; r++) {
             double acc = 0.0;
