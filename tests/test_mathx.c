@@ -146,11 +146,37 @@ static void test_ortho(void **state)
     assert_float_equal(o[1], -1.0f, EPS);
 }
 
+/* rs_mat4_invert_d: a light matrix (ortho * look_at) times its inverse is
+ * the identity; a singular matrix gives -1 and the identity. */
+static void test_invert(void **state)
+{
+    (void)state;
+    float view[16], proj[16], m[16];
+    const float eye[3] = {0.3f, 4.0f, -0.2f}, target[3] = {0.1f, 0.0f, 0.2f}, up[3] = {0, 0, -1};
+    rs_mat4_look_at(eye, target, up, view);
+    rs_mat4_ortho(3.0f, 3.0f, 0.0f, 8.0f, proj);
+    rs_mat4_mul(proj, view, m);
+    double inv[16];
+    assert_int_equal(rs_mat4_invert_d(m, inv), 0);
+    for (int c = 0; c < 4; c++)
+        for (int r = 0; r < 4; r++) {
+            double acc = 0;
+            for (int k = 0; k < 4; k++)
+                acc += (double)m[k * 4 + r] * inv[c * 4 + k];
+            assert_float_equal(acc, r == c ? 1.0 : 0.0, 1e-12);
+        }
+    float z[16] = {0};
+    z[0] = z[5] = z[10] = 1.0f; /* the w row and column zero: singular */
+    assert_int_equal(rs_mat4_invert_d(z, inv), -1);
+    for (int i = 0; i < 16; i++)
+        assert_float_equal(inv[i], (i % 5 == 0 ? 1.0 : 0.0), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_vec3),        cmocka_unit_test(test_mul),   cmocka_unit_test(test_look_at),
-        cmocka_unit_test(test_perspective), cmocka_unit_test(test_ortho),
+        cmocka_unit_test(test_perspective), cmocka_unit_test(test_ortho), cmocka_unit_test(test_invert),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
