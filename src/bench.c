@@ -395,8 +395,16 @@ static int load_passes(bench_ctx *b, const char *shaders)
     if (rt_manifest_load(shaders, &m) != RS_OK)
         return RS_ERR;
     b->n_passes = m.n_passes;
-    for (int i = 0; i < m.n_passes; i++)
+    b->lit[0] = '\0';
+    for (int i = 0; i < m.n_passes; i++) {
         snprintf(b->passes[i], sizeof b->passes[i], "%s", m.passes[i].name);
+        int has = 0;
+        for (int o = 0; o < m.passes[i].n_outputs; o++)
+            has |= (!strcmp(m.passes[i].outputs[o].name, "color") ? 1 : 0) |
+                   (!strcmp(m.passes[i].outputs[o].name, "indirect") ? 2 : 0);
+        if (has == 3)
+            snprintf(b->lit, sizeof b->lit, "%s", m.passes[i].name);
+    }
     for (int k = 0; k < N_MEASURES; k++) {
         int n = 0;
         for (int i = 0; i < m.n_passes && n < 2; i++) {

@@ -48,6 +48,7 @@ typedef struct bench_ctx {
     char *seed, *dyn, *half; /* generated variants */
     int n_passes;            /* the seed variant's passes, in order */
     char passes[RT_MAX_PASSES][32];
+    char lit[32]; /* the last pass writing both `color` and `indirect` (the lit image, E_ind); "" none */
     char mpass[BENCH_N_MEASURES][2][32]; /* the passes each measurement times ("" = none) */
 } bench_ctx;
 

@@ -300,17 +300,19 @@ typedef struct preset_metrics {
     double regathered; /* mean of the fast run's lighting.regather */
 } preset_metrics;
 
-/* The final pass's EXR of run folder DIR, its layers into *ls; RS_ERR with
+/* The lit pass's EXR (b->lit) of run folder DIR, its layers into *ls; RS_ERR with
  * one line (b->failed) when it cannot be read or lacks one of NEED. */
 static int read_final(bench_ctx *b, const char *dir, const char *const *need, rs_layer **ls, int *n)
 {
-    const char *pass = b->passes[b->n_passes - 1];
+    const char *pass = b->lit;
     char *p = rs_sprintf("%s/%s.exr", dir, pass);
     int rc = rs_exr_read(p, ls, n);
     for (; rc == RS_OK && *need; need++)
         if (rs_layer_find(*ls, *n, *need) < 0) {
             rs_error("bench: %s: no layer '%s' (the presets table needs %s.%s)", p, *need, pass, *need);
             rs_layers_free(*ls, *n);
+            *ls = NULL;
+            *n = 0;
             rc = RS_ERR;
         }
     b->failed |= rc != RS_OK;
@@ -318,11 +320,11 @@ static int read_final(bench_ctx *b, const char *dir, const char *const *need, rs
     return rc;
 }
 
-/* The share of the 8-bit previews of the final pass's color (the PNG each
+/* The share of the 8-bit previews of the lit pass's color (the PNG each
  * run writes: png/PASS.color.png) that differ by more than SHARE8_THRESH. */
 static double preview_share8(bench_ctx *b, const char *dir_a, const char *dir_b)
 {
-    const char *pass = b->passes[b->n_passes - 1];
+    const char *pass = b->lit;
     char *pa = rs_sprintf("%s/png/%s.color.png", dir_a, pass),
          *pb = rs_sprintf("%s/png/%s.color.png", dir_b, pass);
     int wa, ha, ca, wb, hb, cb;
@@ -502,8 +504,21 @@ static void presets_json_head(bench_ctx *b, cJSON *j, int size, int rsm, int rou
 }
 
 /* Issue 12 item 6: --preset seed vs fast per scene on gl and vk. */
+/* The tables compare the lit pass (b->lit): without one, one line and the
+ * bench fails. */
+static int need_lit(bench_ctx *b, const char *section)
+{
+    if (b->lit[0])
+        return 1;
+    rs_error("bench: %s: no pass of the manifest writes both 'color' and 'indirect' (the lit image)", section);
+    b->failed = 1;
+    return 0;
+}
+
 void bench_presets(bench_ctx *b)
 {
+    if (!need_lit(b, "presets"))
+        return;
     const int size = b->quick ? 64 : 768, rsm = b->quick ? 128 : 768, rounds = b->quick ? 1 : AB_MAX_ROUNDS;
     char set[32];
     snprintf(set, sizeof set, "rsm.size=%d", rsm);
@@ -522,8 +537,8 @@ void bench_presets(bench_ctx *b)
                   "Covered = the pixels where the seed's %s.indirect a = 1 (PSNR peak: the seed's max rgb "
                   "there); 8-bit = the PNG previews %s.color.png; re-gathered = mean of the fast run's "
                   "%s.regather. Scenes left out: %s.\n\n",
-                  rsm, size, size, TAB_FRAMES, rounds, b->passes[b->n_passes - 1], b->passes[b->n_passes - 1],
-                  b->passes[b->n_passes - 1], b->quick ? "all but cornell (--quick)" : skipped);
+                  rsm, size, size, TAB_FRAMES, rounds, b->lit, b->lit,
+                  b->lit, b->quick ? "all but cornell (--quick)" : skipped);
     md_preset_header(b);
     cJSON *arr = cJSON_AddArrayToObject(j, "rows");
     const int frames = b->frames;
@@ -566,12 +581,12 @@ static cJSON *median_of_runs(const bench_ctx *b, cJSON *const *runs, int n)
     return out;
 }
 
-/* dynamic/baked and spec/baked on the final pass, as a row of RATIOS (md)
+/* dynamic/baked and spec/baked on the lit pass (lighting), as a row of RATIOS (md)
  * and an entry of ARR. */
 static void mode_ratios(const bench_ctx *b, cJSON *const med[3], const char *label, const char *be,
                         rs_buf *ratios, cJSON *arr)
 {
-    const char *pass = b->passes[b->n_passes - 1];
+    const char *pass = b->lit;
     double base = pass_ms(med[0], pass), rs = pass_ms(med[1], pass) / base, rd = pass_ms(med[2], pass) / base;
     rs_buf_printf(ratios, "| %s, %s | %s | %.3f | %.3f | %.2fx (%s) | %.3f | %.2fx (%s) |\n", label, be, pass,
                   base, pass_ms(med[2], pass), rd, mark(rd >= GOAL_DYN_RATIO), pass_ms(med[1], pass), rs,
@@ -648,6 +663,8 @@ static cJSON *modes_json_head(bench_ctx *b, int size, int rsm, int rounds)
 /* Issue 14 item 5: --mode baked vs spec vs dynamic per pass, vk and gl-spirv. */
 void bench_modes(bench_ctx *b)
 {
+    if (!need_lit(b, "modes"))
+        return;
     const int size = b->quick ? 64 : 256, rsm = b->quick ? 128 : 512, rounds = b->quick ? 1 : AB_MAX_ROUNDS;
     char set[32], *sh[3];
     snprintf(set, sizeof set, "rsm.size=%d", rsm);

@@ -212,9 +212,10 @@ static void test_common_blocks_from_table(void **state)
     gen_spec_out o;
     assert_int_equal(gen_specialize(&d, &o), RS_OK);
     assert_non_null(
-        strstr(o.text, "layout(std140, binding = 0) uniform Frame {\n    mat4 view;            //   0\n"));
+        strstr(o.text, "layout(std140, binding = 0) uniform Frame {\n    mat4 view;               //   0\n"));
     assert_non_null(
-        strstr(o.text, "    ivec4 screen;         // 336 x = width, y = height, z = rsm size\n} frame;\n"));
+        strstr(o.text, "    ivec4 screen;            // 336 x = width, y = height, z = rsm size\n"
+                       "    mat4 rsm_texel_to_world; // 352 world of (texel x, texel y, light z, 1)\n} frame;\n"));
     assert_non_null(strstr(o.text, "#ifdef VULKAN\nlayout(push_constant, std430) uniform Material {\n#else\n"
                                    "layout(std140, binding = 1) uniform Material {\n#endif\n    vec4 kd;"));
     assert_null(strchr(o.text, '@'));
