@@ -482,6 +482,16 @@ static void preset_pair(bench_ctx *b, char *const sh[2], const char *scene, cons
         }
 }
 
+/* The members the presets and modes tables share: the command, sizes, frames, rounds. */
+static void tab_json_head(cJSON *j, const char *cmd, int size, int rsm, int rounds)
+{
+    cJSON_AddStringToObject(j, "command", cmd);
+    cJSON_AddNumberToObject(j, "size", size);
+    cJSON_AddNumberToObject(j, "rsm_size", rsm);
+    cJSON_AddNumberToObject(j, "frames", TAB_FRAMES);
+    cJSON_AddNumberToObject(j, "rounds", rounds);
+}
+
 static void presets_json_head(bench_ctx *b, cJSON *j, int size, int rsm, int rounds, const char *skipped)
 {
     char cmd[256];
@@ -489,11 +499,7 @@ static void presets_json_head(bench_ctx *b, cJSON *j, int size, int rsm, int rou
              "rsmc gen --preset seed|fast --set rsm.size=%d -o X; rsmc run --shaders X --backend gl|vk SCENE "
              "-W %d -H %d --frames %d -o RUN",
              rsm, size, size, TAB_FRAMES);
-    cJSON_AddStringToObject(j, "command", cmd);
-    cJSON_AddNumberToObject(j, "size", size);
-    cJSON_AddNumberToObject(j, "rsm_size", rsm);
-    cJSON_AddNumberToObject(j, "frames", TAB_FRAMES);
-    cJSON_AddNumberToObject(j, "rounds", rounds);
+    tab_json_head(j, cmd, size, rsm, rounds);
     cJSON_AddStringToObject(j, "scenes_left_out", skipped);
     cJSON *g = cJSON_AddObjectToObject(j, "goals");
     cJSON_AddNumberToObject(g, "fast_over_seed_max", GOAL_FAST_RATIO);
@@ -648,11 +654,7 @@ static cJSON *modes_json_head(bench_ctx *b, int size, int rsm, int rounds)
              "rsmc gen --preset seed --set rsm.size=%d --mode baked|spec|dynamic -o X; rsmc run --shaders X "
              "--backend vk|gl-spirv SCENE -W %d -H %d --frames %d -o RUN",
              rsm, size, size, TAB_FRAMES);
-    cJSON_AddStringToObject(j, "command", cmd);
-    cJSON_AddNumberToObject(j, "size", size);
-    cJSON_AddNumberToObject(j, "rsm_size", rsm);
-    cJSON_AddNumberToObject(j, "frames", TAB_FRAMES);
-    cJSON_AddNumberToObject(j, "rounds", rounds);
+    tab_json_head(j, cmd, size, rsm, rounds);
     cJSON_AddNumberToObject(j, "goal_dynamic_over_baked_min", GOAL_DYN_RATIO);
     cJSON_AddNumberToObject(j, "goal_spec_over_baked_max", GOAL_SPEC_RATIO);
     cJSON_AddArrayToObject(j, "rows");
