@@ -84,3 +84,12 @@ check "every other attachment the two share is identical" bash -c "
     grep -q 'attachment rsm.packed missing in run A' '$T/sp.out'"
 "$RSMC" run --shaders "$T/pk" --backend gl "$SCENE" -W $W -H $H -o "$T/pk-gl2" >/dev/null 2>&1
 check_exit "packed is deterministic (diff --same)" 0 "$RSMC" diff --same "$T/pk-gl" "$T/pk-gl2"
+
+# --inputs-from takes the scene passes' outputs, rsm.packed among them, from
+# a run's EXRs: on the same backend every pass comes out bit-identical
+check_exit "packed: --inputs-from a gl run" 0 "$RSMC" run --shaders "$T/pk" --backend gl "$SCENE" -W $W -H $H \
+    --inputs-from "$T/pk-gl" -o "$T/pk-if"
+check "packed: --inputs-from reproduces every pass (--same)" "$RSMC" diff --same "$T/pk-gl" "$T/pk-if"
+check_exit "packed: vk with gl's scene passes agrees with gl" 0 "$RSMC" run --shaders "$T/pk" --backend vk "$SCENE" \
+    -W $W -H $H --inputs-from "$T/pk-gl" -o "$T/pk-if-vk"
+check "packed: that run passes the diff against gl" "$RSMC" diff "$T/pk-gl" "$T/pk-if-vk"
