@@ -266,9 +266,13 @@ static uint32_t *module_load(const gen_compile_desc *d, uint64_t key, const char
     free(path);
     uint32_t *w = NULL;
     size_t blen = 0, nw = 0;
-    int head = 0;
-    if (data && sscanf(data, MODULE_MAGIC " %zu %zu\n%n", &blen, &nw, &head) == 2 && head > 0 &&
-        blen == strlen(body) && nw > 0 && nw < ((size_t)1 << 26) && (size_t)head + blen + 4 * nw == len &&
+    /* the header is the first line (a "\n" in a scanf format would also eat
+     * the body's leading white space) */
+    const char *nl = data ? memchr(data, '\n', len < 64 ? len : 64) : NULL;
+    size_t head = nl ? (size_t)(nl - data) + 1 : 0;
+    char extra;
+    if (nl && sscanf(data, MODULE_MAGIC " %zu %zu%c", &blen, &nw, &extra) == 3 && extra == '\n' &&
+        blen == strlen(body) && nw > 0 && nw < ((size_t)1 << 26) && head + blen + 4 * nw == len &&
         !memcmp(data + head, body, blen)) {
         w = rs_malloc(nw * sizeof *w);
         memcpy(w, data + head + blen, nw * sizeof *w);

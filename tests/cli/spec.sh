@@ -101,8 +101,12 @@ if mgen --sweep rsm.samples=8,9 --sweep ssao.kernel=4,5 -o "$T/mc1" &&
     mgen --sweep rsm.samples=10,11 --sweep ssao.kernel=6,7 -o "$T/mc2"; then
     n1=$(ls "$MC/rsmc/modules" | wc -l)
     check "module cache: the first spec sweep stored its modules ($n1)" test "$n1" -ge 10
+    inodes() { ls -i "$MC/rsmc/modules" | sort -k2; }
+    before=$(inodes)
     mgen --sweep rsm.samples=12,13 -o "$T/mc3"
     check "module cache: a sweep of other values adds none" test "$(ls "$MC/rsmc/modules" | wc -l)" = "$n1"
+    # a module compiled again would be stored again (a rename: a new inode)
+    check "module cache: ... and reads every module instead of compiling it" test "$(inodes)" = "$before"
     check_exit "module cache: gen --no-cache of the second sweep" 0 "$RSMC" gen --preset seed --mode spec \
         --no-cache --sweep rsm.samples=10,11 --sweep ssao.kernel=6,7 -o "$T/mc2n"
     check "module cache: warm output = --no-cache output, byte for byte" diff -r "$T/mc2" "$T/mc2n"
