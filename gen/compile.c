@@ -11,7 +11,6 @@
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "spirv_check.h"
 #include "util.h"
@@ -288,9 +287,8 @@ static uint32_t *module_load(const gen_compile_desc *d, uint64_t key, const char
     return w;
 }
 
-/* Best effort and silent (a read-only cache only costs the compile): a
- * temporary name of this process, then a rename. Only the thread that
- * claimed the module in the table writes it. */
+/* Best effort and silent (a read-only cache only costs the compile). Only
+ * the thread that claimed the module in the table writes it. */
 static void module_store(const gen_compile_desc *d, uint64_t key, const char *body, const uint32_t *w, size_t n)
 {
     rs_buf b = {0};
@@ -298,14 +296,7 @@ static void module_store(const gen_compile_desc *d, uint64_t key, const char *bo
     rs_buf_puts(&b, body);
     rs_buf_append(&b, (const char *)w, n * sizeof *w);
     char *path = module_path(d, key);
-    char *tmp = rs_sprintf("%s.tmp-%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "wb");
-    int ok = f && fwrite(b.data, 1, b.len, f) == b.len;
-    if (f)
-        ok &= fclose(f) == 0;
-    if (!ok || rename(tmp, path) != 0)
-        unlink(tmp);
-    free(tmp);
+    rs_write_file_atomic_quiet(path, b.data, b.len);
     free(path);
     rs_buf_free(&b);
 }

@@ -170,12 +170,11 @@ char *rs_read_file(const char *path, size_t *len)
     return s;
 }
 
-rs_result rs_write_file_atomic(const char *path, const void *data, size_t len)
+rs_result rs_write_file_atomic_quiet(const char *path, const void *data, size_t len)
 {
     char *tmp = rs_sprintf("%s.tmp-%ld", path, (long)getpid());
     FILE *f = fopen(tmp, "wb");
     if (!f) {
-        rs_error("%s: cannot write: %s", path, strerror(errno));
         free(tmp);
         return RS_ERR;
     }
@@ -183,13 +182,22 @@ rs_result rs_write_file_atomic(const char *path, const void *data, size_t len)
     ok &= fflush(f) == 0;
     ok &= fclose(f) == 0;
     if (!ok || rename(tmp, path) != 0) {
-        rs_error("%s: cannot write: %s", path, strerror(errno));
+        int e = errno;
         unlink(tmp);
         free(tmp);
+        errno = e;
         return RS_ERR;
     }
     free(tmp);
     return RS_OK;
+}
+
+rs_result rs_write_file_atomic(const char *path, const void *data, size_t len)
+{
+    if (rs_write_file_atomic_quiet(path, data, len) == RS_OK)
+        return RS_OK;
+    rs_error("%s: cannot write: %s", path, strerror(errno));
+    return RS_ERR;
 }
 
 /* set by the interrupt handler while it removes the staged folder; read by

@@ -59,6 +59,8 @@ char *rs_read_file_quiet(const char *path, size_t *len);
 /* Writes PATH.tmp-PID then renames onto PATH. Prints an error and returns
  * RS_ERR on failure. */
 rs_result rs_write_file_atomic(const char *path, const void *data, size_t len);
+/* The same without a message (errno tells why): for best-effort caches. */
+rs_result rs_write_file_atomic_quiet(const char *path, const void *data, size_t len);
 /* cJSON_Print(J) and a final newline, malloc'd: the form of every JSON file
  * rsmc writes. */
 struct cJSON;
