@@ -13,6 +13,16 @@
 
 static char fuzz_dir[256];
 
+/* A target calls fuzz_accept() when its input parsed (loaded) successfully.
+ * The replay driver's seed mode fails a seed that was not accepted: a seed
+ * the parser rejects explores nothing past its first check. Weak, so the
+ * libFuzzer build (no driver.c) has it too. */
+__attribute__((weak)) int fuzz_accepted;
+static inline void fuzz_accept(void)
+{
+    fuzz_accepted = 1;
+}
+
 static inline void fuzz_cleanup(void)
 {
     rs_remove_tree(fuzz_dir); /* FTW_PHYS: symlinks are removed, not followed */
