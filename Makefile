@@ -58,7 +58,7 @@ $(BUILD)/librsmc.a: $(LIB_OBJ)
 
 $(BUILD)/rsmc: $(BUILD)/obj/src/main.o $(BUILD)/librsmc.a
 	$(call say,LD,$@)
-	$(Q)$(CC) $(CFLAGS) $^ -o $@ $(LDLIBS)
+	$(Q)$(CC) $(CFLAGS) -Wl,--build-id=sha1 $^ -o $@ $(LDLIBS)
 
 $(BUILD)/tests/%: tests/%.c $(BUILD)/librsmc.a
 	@mkdir -p $(dir $@)

@@ -242,9 +242,9 @@ static uint32_t *shared_wait(long i, size_t *n)
     return w;
 }
 
-/* The on-disk form of a module: "rsmc-module 1 BODYLEN NWORDS\n", the body
- * text, then the words. */
-#define MODULE_MAGIC "rsmc-module 1"
+/* The on-disk form of a module: "rsmc-module 2 BODYLEN NWORDS HASH\n" (HASH:
+ * XXH3 of what follows the line), the body text, then the words. */
+#define MODULE_MAGIC "rsmc-module 2"
 
 static char *module_path(const gen_compile_desc *d, uint64_t key)
 {
@@ -256,33 +256,37 @@ static char *module_path(const gen_compile_desc *d, uint64_t key)
     return p;
 }
 
-/* The cached module of KEY/BODY, validated, or NULL (silent). */
+/* The cached module of KEY/BODY, or NULL: silent when there is none, one
+ * warning line when the file is there but damaged (it is compiled again
+ * and the file replaced). The hash stands for spirv-val here: the words
+ * were validated when they were stored. */
 static uint32_t *module_load(const gen_compile_desc *d, uint64_t key, const char *body, size_t *n)
 {
     char *path = module_path(d, key);
     size_t len = 0;
     char *data = rs_read_file_quiet(path, &len);
-    free(path);
     uint32_t *w = NULL;
     size_t blen = 0, nw = 0;
+    unsigned long long h = 0;
     /* the header is the first line (a "\n" in a scanf format would also eat
      * the body's leading white space) */
-    const char *nl = data ? memchr(data, '\n', len < 64 ? len : 64) : NULL;
+    const char *nl = data ? memchr(data, '\n', len < 96 ? len : 96) : NULL;
     size_t head = nl ? (size_t)(nl - data) + 1 : 0;
     char extra;
-    if (nl && sscanf(data, MODULE_MAGIC " %zu %zu%c", &blen, &nw, &extra) == 3 && extra == '\n' &&
-        blen == strlen(body) && nw > 0 && nw < ((size_t)1 << 26) && head + blen + 4 * nw == len &&
-        !memcmp(data + head, body, blen)) {
-        w = rs_malloc(nw * sizeof *w);
-        memcpy(w, data + head + blen, nw * sizeof *w);
-        char *msg = NULL;
-        if (rs_spirv_validate(spv_env(d->target), w, nw, &msg) != RS_OK) {
-            free(msg);
-            free(w);
-            w = NULL;
+    if (nl && sscanf(data, MODULE_MAGIC " %zu %zu %16llx%c", &blen, &nw, &h, &extra) == 4 && extra == '\n' &&
+        nw > 0 && nw < ((size_t)1 << 26) && blen < len && head + blen + 4 * nw == len &&
+        rs_hash64(data + head, len - head, 0) == h) {
+        /* whole and as stored: a different text under this key is a hash
+         * collision, not damage (compiled, silently) */
+        if (blen == strlen(body) && !memcmp(data + head, body, blen)) {
+            w = rs_malloc(nw * sizeof *w);
+            memcpy(w, data + head + blen, nw * sizeof *w);
         }
+    } else if (data) {
+        rs_warn("gen: module cache file %s is damaged: compiling it again", path);
     }
     free(data);
+    free(path);
     *n = w ? nw : 0;
     return w;
 }
@@ -292,13 +296,17 @@ static uint32_t *module_load(const gen_compile_desc *d, uint64_t key, const char
 static void module_store(const gen_compile_desc *d, uint64_t key, const char *body, const uint32_t *w, size_t n)
 {
     rs_buf b = {0};
-    rs_buf_printf(&b, MODULE_MAGIC " %zu %zu\n", strlen(body), n);
     rs_buf_puts(&b, body);
     rs_buf_append(&b, (const char *)w, n * sizeof *w);
+    rs_buf f = {0};
+    rs_buf_printf(&f, MODULE_MAGIC " %zu %zu %016llx\n", strlen(body), n,
+                  (unsigned long long)rs_hash64(b.data, b.len, 0));
+    rs_buf_append(&f, b.data, b.len);
     char *path = module_path(d, key);
-    rs_write_file_atomic_quiet(path, b.data, b.len);
+    rs_write_file_atomic_quiet(path, f.data, f.len);
     free(path);
     rs_buf_free(&b);
+    rs_buf_free(&f);
 }
 
 /* gen_compile, or the module cache's copy when it holds this text. */
@@ -477,10 +485,11 @@ static int hash_template_folder(rs_hasher *h, const gen_options *o)
     return rc;
 }
 
-int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b, char key[17])
+/* The version, the options, the parameters and the template folder,
+ * after the tag TAG. */
+static int hash_inputs(rs_hasher *h, const char *tag, const gen_options *o, const rs_variant *v)
 {
-    rs_hasher *h = rs_hasher_create();
-    hash_str(h, "rsmc-gen");
+    hash_str(h, tag);
     hash_str(h, RS_VERSION);
     char opts[64];
     snprintf(opts, sizeof opts, "mode=%s glsl410=%d O=%d",
@@ -492,7 +501,13 @@ int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b,
     char *canon = rs_variant_canonical(v);
     hash_str(h, canon);
     free(canon);
-    if (hash_template_folder(h, o) != RS_OK) {
+    return hash_template_folder(h, o);
+}
+
+int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b, char key[17])
+{
+    rs_hasher *h = rs_hasher_create();
+    if (hash_inputs(h, "rsmc-gen", o, v) != RS_OK) {
         rs_hasher_destroy(h);
         return RS_ERR;
     }
@@ -506,6 +521,34 @@ int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b,
     rs_hex64(rs_hasher_digest(h), key);
     rs_hasher_destroy(h);
     return RS_OK;
+}
+
+int gen_cache_key(const gen_options *o, const rs_variant *v, char key[17])
+{
+    rs_hasher *h = rs_hasher_create();
+    int rc = hash_inputs(h, "rsmc-gen-cache", o, v);
+    /* the folder's name as the headers write it (RSMC_TEMPLATES=DIR) */
+    hash_str(h, o->display ? o->display : "templates");
+    /* a point set read from a CSV file: the file's bytes, not its name */
+    const char *csv[3] = {v->rsm_points, v->pcss_points, v->pcss_blocker_points};
+    for (int i = 0; i < 3 && rc == RS_OK; i++) {
+        if (!csv[i][0])
+            continue;
+        size_t len = 0;
+        char *text = rs_read_file_quiet(csv[i], &len);
+        if (!text)
+            rc = RS_ERR; /* the bake reports it */
+        else {
+            uint64_t len64 = len;
+            rs_hasher_update(h, &len64, sizeof len64);
+            rs_hasher_update(h, text, len);
+        }
+        free(text);
+    }
+    if (rc == RS_OK)
+        rs_hex64(rs_hasher_digest(h), key);
+    rs_hasher_destroy(h);
+    return rc;
 }
 
 /* ---- writing a variant ------------------------------------------------------- */

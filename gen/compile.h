@@ -50,9 +50,10 @@ int gen_compile(const gen_compile_desc *d, uint32_t **words, size_t *n_words);
  * compiled again. Thread-safe. For spec mode, whose sweeps repeat the same
  * few texts; baked sweeps would only grow the table. With d->module_cache
  * the table persists across runs: a module is read from
- * MODULE_CACHE/KEY-BUILD.mod (its source text and its words; a file whose
- * text differs, or whose words fail spirv-val, is compiled again) and
- * stored there after a compile (best effort, silent, atomic). */
+ * MODULE_CACHE/KEY-BUILD.mod (its source text and its words under an XXH3
+ * hash; a file whose text differs is compiled again, and one that fails its
+ * hash is compiled again with one warning line) and stored there after a
+ * compile (best effort, silent, atomic: a damaged file is replaced). */
 int gen_compile_shared(const gen_compile_desc *d, uint32_t **words, size_t *n_words);
 
 #endif
@@ -84,6 +85,12 @@ char *gen_subst_value(const char *name, const gen_pass_info *pi, gen_target targ
  * (the pass table, the templates and what they include; sorted by name)
  * and the baked sets. */
 int gen_variant_key(const gen_options *o, const rs_variant *v, const rs_bake *b, char key[17]);
+/* Cache key (gen's output cache): the same inputs but for the baked sets,
+ * which follow from the parameters, the generator build (part of each
+ * entry's name) and, for sets read from CSV files, those files' bytes
+ * (hashed here instead). Needs no bake, so a cache hit bakes nothing.
+ * RS_ERR, silent, when a CSV file cannot be read. */
+int gen_cache_key(const gen_options *o, const rs_variant *v, char key[17]);
 /* Specializes, compiles and validates every pass and writes glsl/, spv/vk,
  * spv/gl, (glsl410/, params.bin) and manifest.json into DIR (which exists).
  * Spec mode: glsl/ holds the text the SPIR-V came from (constant_id

@@ -2,8 +2,12 @@
  * write each into a staged output folder (single variant, or a --sweep of
  * variants compiled in parallel), with a content-addressed cache. */
 #include <dirent.h>
+#include <elf.h>
 #include <errno.h>
+#include <link.h>
+#include <sys/auxv.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -208,50 +212,15 @@ static int find_templates(char **dir, char **display)
 
 /* ---- cache -------------------------------------------------------------------- */
 
-static int copy_file(const char *src, const char *dst)
-{
-    size_t len = 0;
-    char *data = rs_read_file_quiet(src, &len);
-    if (!data)
-        return RS_ERR;
-    FILE *f = fopen(dst, "wb");
-    int rc = RS_ERR;
-    if (f) {
-        rc = fwrite(data, 1, len, f) == len ? RS_OK : RS_ERR;
-        if (fclose(f) != 0)
-            rc = RS_ERR;
-    }
-    free(data);
-    return rc;
-}
-
-/* Copies the tree SRC into DST (created); files and folders only. Silent. */
-static int copy_tree(const char *src, const char *dst)
-{
-    if (mkdir(dst, 0777) != 0 && errno != EEXIST)
-        return RS_ERR;
-    DIR *d = opendir(src);
-    if (!d)
-        return RS_ERR;
-    int rc = RS_OK;
-    struct dirent *e;
-    while (rc == RS_OK && (e = readdir(d))) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
-            continue;
-        char *s = rs_path_join(src, e->d_name), *t = rs_path_join(dst, e->d_name);
-        struct stat st;
-        if (stat(s, &st) != 0)
-            rc = RS_ERR;
-        else if (S_ISDIR(st.st_mode))
-            rc = copy_tree(s, t);
-        else if (S_ISREG(st.st_mode))
-            rc = copy_file(s, t);
-        free(s);
-        free(t);
-    }
-    closedir(d);
-    return rc;
-}
+/* A cache entry CACHE/KEY-BUILD is a copy of one variant's output folder
+ * plus ENTRY_LIST, the list of its files: "rsmc-cache-entry 1", "key
+ * VARIANT_KEY", one "f HASH SIZE PATH" line per file (sorted), and "sum
+ * HASH" of the lines before it. A hit copies exactly the listed files and
+ * checks each against its size and XXH3 hash as it reads it: a damaged
+ * entry (a file changed, cut short or gone, or the list itself) is
+ * generated again with one warning, and the new output replaces it. */
+#define ENTRY_LIST ".rsmc-entry"
+#define ENTRY_MAGIC "rsmc-cache-entry 1"
 
 static char *default_cache_dir(void)
 {
@@ -262,25 +231,6 @@ static char *default_cache_dir(void)
     if (home && *home)
         return rs_path_join(home, ".cache/rsmc");
     return NULL;
-}
-
-/* Copies cache entry KEY into DIR; RS_OK on a hit. */
-static int cache_fetch(const char *cache, const char *key, const char *dir)
-{
-    if (!cache)
-        return RS_ERR;
-    char *entry = rs_path_join(cache, key);
-    char *probe = rs_path_join(entry, "manifest.json");
-    int hit = rs_file_exists(probe);
-    int rc = RS_ERR;
-    if (hit) {
-        rc = copy_tree(entry, dir);
-        if (rc == RS_OK)
-            rs_log("gen: variant %s from cache %s", key, entry);
-    }
-    free(probe);
-    free(entry);
-    return rc;
 }
 
 /* mkdir -p without messages. */
@@ -298,28 +248,279 @@ static int mkdir_quiet(const char *path)
     return ok && rs_is_dir(path) ? RS_OK : RS_ERR;
 }
 
-/* Stores DIR as cache entry KEY (best effort, silent). */
-static void cache_store(const char *cache, const char *key, const char *dir)
+/* Writes DIR/REL, making its folders (silent). */
+static int put_file(const char *dir, const char *rel, const char *data, size_t len)
+{
+    char *path = rs_path_join(dir, rel);
+    char *parent = rs_dirname(path);
+    int rc = mkdir_quiet(parent);
+    FILE *f = rc == RS_OK ? fopen(path, "wb") : NULL;
+    rc = f && fwrite(data, 1, len, f) == len ? RS_OK : RS_ERR;
+    if (f && fclose(f) != 0)
+        rc = RS_ERR;
+    free(parent);
+    free(path);
+    return rc;
+}
+
+/* A relative path inside the entry: no leading '/', no "." or ".." part. */
+static int plain_rel(const char *rel)
+{
+    if (!rel[0] || rel[0] == '/')
+        return 0;
+    for (const char *p = rel; *p;) {
+        size_t n = strcspn(p, "/");
+        if (n == 0 || (n == 1 && p[0] == '.') || (n == 2 && p[0] == '.' && p[1] == '.'))
+            return 0;
+        p += n;
+        if (*p)
+            p++;
+    }
+    return 1;
+}
+
+typedef enum { CACHE_MISS, CACHE_HIT, CACHE_DAMAGED } cache_result;
+
+/* Copies the files of entry ENTRY's list TEXT into DIR, checking each, and
+ * the variant key into KEY. CACHE_DAMAGED with the reason in WHY. */
+static cache_result copy_listed(const char *entry, char *text, const char *dir, char key[17], char *why,
+                                size_t cap)
+{
+    char *sum = strstr(text, "\nsum ");
+    unsigned long long want = 0;
+    char tail = 0;
+    if (strncmp(text, ENTRY_MAGIC "\n", sizeof ENTRY_MAGIC) || !sum ||
+        sscanf(sum + 5, "%16llx%c", &want, &tail) != 2 || tail != '\n' || sum[22] ||
+        rs_hash64(text, (size_t)(sum - text) + 1, 0) != want) {
+        snprintf(why, cap, "its file list does not match its hash");
+        return CACHE_DAMAGED;
+    }
+    sum[1] = 0;
+    int n_files = 0;
+    char *save = NULL;
+    for (char *ln = strtok_r(text + sizeof ENTRY_MAGIC, "\n", &save); ln; ln = strtok_r(NULL, "\n", &save)) {
+        unsigned long long h = 0, size = 0;
+        int at = 0;
+        if (!strncmp(ln, "key ", 4) && strlen(ln) == 20) {
+            memcpy(key, ln + 4, 17);
+            continue;
+        }
+        if (sscanf(ln, "f %16llx %llu %n", &h, &size, &at) != 2 || !at || !plain_rel(ln + at)) {
+            snprintf(why, cap, "its file list has a bad line");
+            return CACHE_DAMAGED;
+        }
+        const char *rel = ln + at;
+        char *path = rs_path_join(entry, rel);
+        size_t len = 0;
+        char *data = rs_read_file_quiet(path, &len);
+        free(path);
+        if (!data || len != size || rs_hash64(data, len, 0) != h) {
+            snprintf(why, cap, "%s %s", rel, !data ? "is missing" : "does not match its hash");
+            free(data);
+            return CACHE_DAMAGED;
+        }
+        int rc = put_file(dir, rel, data, len);
+        free(data);
+        if (rc != RS_OK)
+            return CACHE_MISS; /* the output folder, not the cache: generating reports it */
+        n_files++;
+    }
+    if (!key[0] || !n_files) {
+        snprintf(why, cap, "its file list names no %s", key[0] ? "file" : "variant key");
+        return CACHE_DAMAGED;
+    }
+    return CACHE_HIT;
+}
+
+/* Copies cache entry NAME into DIR and its variant key into KEY. A damaged
+ * entry prints one warning line. */
+static cache_result cache_fetch(const char *cache, const char *name, const char *dir, char key[17])
+{
+    if (!cache)
+        return CACHE_MISS;
+    char *entry = rs_path_join(cache, name);
+    if (!rs_is_dir(entry)) {
+        free(entry);
+        return CACHE_MISS;
+    }
+    char *list = rs_path_join(entry, ENTRY_LIST);
+    char *text = rs_read_file_quiet(list, NULL);
+    free(list);
+    char why[600];
+    key[0] = 0;
+    cache_result r = CACHE_DAMAGED;
+    if (text)
+        r = copy_listed(entry, text, dir, key, why, sizeof why);
+    else
+        snprintf(why, sizeof why, "its file list is missing");
+    free(text);
+    if (r == CACHE_HIT)
+        rs_log("gen: variant %s from cache %s", key, entry);
+    else if (r == CACHE_DAMAGED)
+        rs_warn("gen: cache entry %s is damaged (%s): generating it again", entry, why);
+    free(entry);
+    return r;
+}
+
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* The regular files under DIR/REL (REL "" for DIR itself) as paths
+ * relative to DIR, sorted by name at each level, appended to *LIST; the
+ * staging marker is not part of an output. */
+static int list_tree(const char *dir, const char *rel, char ***list, int *n)
+{
+    char *here = rel[0] ? rs_path_join(dir, rel) : rs_strdup(dir);
+    DIR *d = opendir(here);
+    int rc = d ? RS_OK : RS_ERR;
+    char **names = NULL;
+    int nn = 0;
+    for (struct dirent *e; d && (e = readdir(d));) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, "..") || !strcmp(e->d_name, RS_STAGE_MARKER))
+            continue;
+        names = rs_realloc(names, (size_t)(nn + 1) * sizeof *names);
+        names[nn++] = rs_strdup(e->d_name);
+    }
+    if (d)
+        closedir(d);
+    if (nn)
+        qsort(names, (size_t)nn, sizeof *names, cmp_str);
+    for (int i = 0; i < nn; i++) {
+        char *r = rel[0] ? rs_path_join(rel, names[i]) : rs_strdup(names[i]);
+        char *p = rs_path_join(here, names[i]);
+        struct stat st;
+        if (rc == RS_OK && stat(p, &st) != 0)
+            rc = RS_ERR;
+        else if (rc == RS_OK && S_ISDIR(st.st_mode))
+            rc = list_tree(dir, r, list, n);
+        else if (rc == RS_OK && S_ISREG(st.st_mode)) {
+            *list = rs_realloc(*list, (size_t)(*n + 1) * sizeof **list);
+            (*list)[(*n)++] = r;
+            r = NULL;
+        }
+        free(r);
+        free(p);
+        free(names[i]);
+    }
+    free(names);
+    free(here);
+    return rc;
+}
+
+/* Copies the files of DIR into the new entry folder TMP and writes its list
+ * (silent). */
+static int fill_entry(const char *dir, const char *tmp, const char *key)
+{
+    char **files = NULL;
+    int n = 0;
+    int rc = list_tree(dir, "", &files, &n);
+    rs_buf b = {0};
+    rs_buf_printf(&b, ENTRY_MAGIC "\nkey %s\n", key);
+    for (int i = 0; i < n; i++) {
+        size_t len = 0;
+        char *path = rs_path_join(dir, files[i]);
+        char *data = rc == RS_OK ? rs_read_file_quiet(path, &len) : NULL;
+        if (!data || put_file(tmp, files[i], data, len) != RS_OK)
+            rc = RS_ERR;
+        else
+            rs_buf_printf(&b, "f %016llx %zu %s\n", (unsigned long long)rs_hash64(data, len, 0), len, files[i]);
+        free(data);
+        free(path);
+        free(files[i]);
+    }
+    free(files);
+    if (rc == RS_OK) {
+        char hex[17];
+        rs_hex64(rs_hash64(b.data, b.len, 0), hex);
+        rs_buf_printf(&b, "sum %s\n", hex);
+        rc = put_file(tmp, ENTRY_LIST, b.data, b.len);
+    }
+    rs_buf_free(&b);
+    return rc;
+}
+
+static atomic_int g_entry_serial; /* several workers store entries at once */
+
+/* Stores DIR as cache entry NAME for variant KEY (best effort, silent);
+ * REPLACE: the entry there is damaged, put this one in its place. The new
+ * entry is written under a marked NAME.tmp-PID-N (rs_stage_sweep removes
+ * one a killed process left) and renamed into place. */
+static void cache_store(const char *cache, const char *name, const char *dir, const char *key, int replace)
 {
     if (!cache || mkdir_quiet(cache) != RS_OK)
         return;
-    char *entry = rs_path_join(cache, key);
-    char *tmp = rs_sprintf("%s.tmp-%ld-%p", entry, (long)getpid(), (void *)&entry);
-    if (copy_tree(dir, tmp) != RS_OK || (!rs_file_exists(entry) && rename(tmp, entry) != 0))
-        rs_log("gen: cannot store %s in the cache", key);
+    char *entry = rs_path_join(cache, name);
+    int serial = atomic_fetch_add(&g_entry_serial, 1);
+    char *tmp = rs_sprintf("%s.tmp-%ld-%d", entry, (long)getpid(), serial);
+    char *old = rs_sprintf("%s.tmp-%ld-%d-old", entry, (long)getpid(), serial);
+    int rc = mkdir(tmp, 0777) == 0 && rs_stage_mark(tmp) == RS_OK ? fill_entry(dir, tmp, key) : RS_ERR;
+    if (rc == RS_OK && replace && rs_is_dir(entry)) {
+        rs_stage_mark(entry); /* moved aside, then removed: a kill in between leaves it to the sweep */
+        if (rename(entry, old) == 0)
+            rs_remove_tree(old);
+    }
+    if (rc == RS_OK && !rs_is_dir(entry) && rename(tmp, entry) == 0) {
+        char *m = rs_path_join(entry, RS_STAGE_MARKER);
+        unlink(m);
+        free(m);
+    } else if (rc != RS_OK || !rs_is_dir(entry)) {
+        rs_log("gen: cannot store %s in the cache", name);
+    }
     rs_remove_tree(tmp);
+    free(old);
     free(tmp);
     free(entry);
 }
 
-/* Cache entries are KEY-BUILD: the variant key names the inputs, BUILD the
- * generator binary, so a rebuilt rsmc never reuses another build's output. */
+/* Cache entries are KEY-BUILD: the cache key names the inputs, BUILD the
+ * generator binary, so a rebuilt rsmc never reuses another build's output.
+ * BUILD is the hash of the executable's GNU build-id note (ld --build-id, a
+ * digest of the linked code, which the Makefile asks for); reading it is
+ * free, where hashing the 10 MB executable cost most of a cached run. An
+ * executable without the note is hashed whole. */
+/* The hash of the executable's NT_GNU_BUILD_ID note, through its program
+ * headers (the auxiliary vector's AT_PHDR: the running image, no file
+ * read). RS_ERR when it has none. */
+static int build_id_note(uint64_t *id)
+{
+    const ElfW(Phdr) *ph = (const ElfW(Phdr) *)getauxval(AT_PHDR);
+    size_t n = (size_t)getauxval(AT_PHNUM);
+    uintptr_t bias = 0;
+    for (size_t i = 0; ph && i < n; i++)
+        if (ph[i].p_type == PT_PHDR)
+            bias = (uintptr_t)ph - (uintptr_t)ph[i].p_vaddr;
+    for (size_t i = 0; ph && i < n; i++) {
+        if (ph[i].p_type != PT_NOTE)
+            continue;
+        const char *p = (const char *)(bias + ph[i].p_vaddr), *end = p + ph[i].p_memsz;
+        while ((size_t)(end - p) >= sizeof(ElfW(Nhdr))) {
+            const ElfW(Nhdr) *nh = (const ElfW(Nhdr) *)p;
+            const char *name = p + sizeof *nh;
+            const char *desc = name + ((nh->n_namesz + 3u) & ~3u);
+            if (desc > end || (size_t)(end - desc) < nh->n_descsz)
+                break;
+            if (nh->n_type == NT_GNU_BUILD_ID && nh->n_namesz == 4 && !memcmp(name, "GNU", 4) && nh->n_descsz) {
+                *id = rs_hash64(desc, nh->n_descsz, 0);
+                return RS_OK;
+            }
+            p = desc + ((nh->n_descsz + 3u) & ~3u);
+        }
+    }
+    return RS_ERR;
+}
+
 static void build_id(char out[17])
 {
-    size_t len = 0;
-    char *exe = rs_read_file_quiet("/proc/self/exe", &len);
-    rs_hex64(exe ? rs_hash64(exe, len, 0) : 0, out);
-    free(exe);
+    uint64_t id = 0;
+    if (build_id_note(&id) != RS_OK) {
+        size_t len = 0;
+        char *exe = rs_read_file_quiet("/proc/self/exe", &len);
+        id = exe ? rs_hash64(exe, len, 0) : 0;
+        free(exe);
+    }
+    rs_hex64(id, out);
 }
 
 /* ---- one variant ---------------------------------------------------------------- */
@@ -343,28 +544,61 @@ typedef struct pool {
     rs_progress *progress; /* stepped once per finished variant */
 } pool;
 
+/* Empties DIR but for the staging marker (DIR may be the staged folder). */
+static int clear_dir(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d)
+        return rs_mkdir_p(dir);
+    char **names = NULL;
+    size_t n = 0;
+    for (struct dirent *e; (e = readdir(d));)
+        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..") && strcmp(e->d_name, RS_STAGE_MARKER)) {
+            names = rs_realloc(names, (n + 1) * sizeof *names);
+            names[n++] = rs_strdup(e->d_name);
+        }
+    closedir(d);
+    int rc = RS_OK;
+    for (size_t i = 0; i < n; i++) {
+        char *p = rs_path_join(dir, names[i]);
+        if (rs_remove_tree(p) != RS_OK)
+            rc = RS_ERR;
+        free(p);
+        free(names[i]);
+    }
+    free(names);
+    if (rc != RS_OK)
+        rs_error("%s: cannot empty the folder", dir);
+    return rc;
+}
+
 static int run_job(const pool *p, job *j)
 {
-    char entry[64];
-    rs_bake b;
-    memset(&b, 0, sizeof b);
-    if (rs_bake_build(&j->v, &b) != RS_OK)
-        return RS_ERR;
-    int rc = gen_variant_key(p->o, &j->v, &b, j->key);
+    char entry[64] = "", ckey[17];
     char *dir = j->dir[0] ? rs_path_join(p->root, j->dir) : rs_strdup(p->root);
-    if (rc == RS_OK)
-        rc = rs_mkdir_p(dir);
-    snprintf(entry, sizeof entry, "%s-%s", j->key, p->build_id);
-    if (rc == RS_OK && cache_fetch(p->cache, entry, dir) != RS_OK) {
-        rs_remove_tree(dir);
-        rc = rs_mkdir_p(dir);
+    int rc = rs_mkdir_p(dir);
+    /* the cache key needs no baked sets (they follow from the parameters
+     * and the build): a hit bakes nothing */
+    cache_result cr = CACHE_MISS;
+    if (rc == RS_OK && p->cache && gen_cache_key(p->o, &j->v, ckey) == RS_OK) {
+        snprintf(entry, sizeof entry, "%s-%s", ckey, p->build_id);
+        cr = cache_fetch(p->cache, entry, dir, j->key);
+    }
+    if (rc == RS_OK && cr != CACHE_HIT) {
+        rs_bake b;
+        memset(&b, 0, sizeof b);
+        rc = clear_dir(dir);
+        if (rc == RS_OK)
+            rc = rs_bake_build(&j->v, &b);
+        if (rc == RS_OK)
+            rc = gen_variant_key(p->o, &j->v, &b, j->key);
         if (rc == RS_OK)
             rc = gen_write_variant(p->o, &j->v, &b, j->key, dir);
-        if (rc == RS_OK)
-            cache_store(p->cache, entry, dir);
+        if (rc == RS_OK && entry[0])
+            cache_store(p->cache, entry, dir, j->key, cr == CACHE_DAMAGED);
+        rs_bake_free(&b);
     }
     free(dir);
-    rs_bake_free(&b);
     return rc;
 }
 
@@ -391,7 +625,8 @@ static int run_pool(pool *p)
         n = p->n_jobs;
     if (n > 64)
         n = 64;
-    gen_compile_init();
+    /* glslang is set up by the first compile (gen_compile_init, once): a
+     * run served from the cache never pays for it */
     pthread_mutex_init(&p->lock, NULL);
     pthread_t th[64];
     int started = 0;
@@ -518,6 +753,8 @@ static int gen_run(const gen_args *a)
     }
     if (rc == RS_OK && !a->no_cache)
         cache = a->cache ? rs_strdup(a->cache) : default_cache_dir();
+    if (cache) /* entries a killed gen was writing */
+        rs_stage_sweep(cache, NULL);
     rs_stage st = {0};
     if (rc == RS_OK)
         rc = rs_stage_begin(&st, a->out);

@@ -2,6 +2,7 @@
 #include "util.h"
 
 #include <assert.h>
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <ftw.h>
@@ -423,6 +424,86 @@ static void stage_release(rs_stage *st)
     st->final_dir = st->tmp_dir = NULL;
 }
 
+/* ---- staging markers ----------------------------------------------------- */
+
+static void host_name(char *buf, size_t cap)
+{
+    if (gethostname(buf, cap) != 0 || !buf[0])
+        snprintf(buf, cap, "?");
+    buf[cap - 1] = 0;
+    for (char *c = buf; *c; c++)
+        if (*c == ' ' || *c == '\t' || *c == '\n')
+            *c = '_';
+}
+
+rs_result rs_stage_mark(const char *dir)
+{
+    char host[256], line[320];
+    host_name(host, sizeof host);
+    int n = snprintf(line, sizeof line, "rsmc-staging %ld %s\n", (long)getpid(), host);
+    char *path = rs_path_join(dir, RS_STAGE_MARKER);
+    int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    free(path);
+    if (fd < 0)
+        return RS_ERR;
+    int ok = write(fd, line, (size_t)n) == (ssize_t)n;
+    ok &= close(fd) == 0;
+    return ok ? RS_OK : RS_ERR;
+}
+
+/* Whether DIR carries the marker of a process of this host that is gone. */
+static int stage_is_stale(const char *dir)
+{
+    char *path = rs_path_join(dir, RS_STAGE_MARKER);
+    char *text = rs_read_file_quiet(path, NULL);
+    free(path);
+    long pid = 0;
+    char who[256] = "", host[256], nl = 0;
+    int ok = text && sscanf(text, "rsmc-staging %ld %255s%c", &pid, who, &nl) == 3 && nl == '\n';
+    free(text);
+    if (!ok || pid <= 0 || pid > 0x7fffffffL || pid == (long)getpid())
+        return 0;
+    host_name(host, sizeof host);
+    if (strcmp(who, host) != 0) /* another machine's PID means nothing here */
+        return 0;
+    return kill((pid_t)pid, 0) != 0 && errno == ESRCH;
+}
+
+/* NAME is BASE.tmp-* or BASE.old-* (BASE NULL: any NAME.tmp-*). */
+static int stage_name(const char *name, const char *base)
+{
+    if (!base)
+        return strstr(name, ".tmp-") != NULL;
+    size_t n = strlen(base);
+    return !strncmp(name, base, n) && (!strncmp(name + n, ".tmp-", 5) || !strncmp(name + n, ".old-", 5));
+}
+
+int rs_stage_sweep(const char *parent, const char *base)
+{
+    DIR *d = opendir(parent);
+    if (!d)
+        return 0;
+    char **names = NULL;
+    size_t n = 0;
+    for (struct dirent *e; (e = readdir(d));)
+        if (stage_name(e->d_name, base)) {
+            names = rs_realloc(names, (n + 1) * sizeof *names);
+            names[n++] = rs_strdup(e->d_name);
+        }
+    closedir(d);
+    int removed = 0;
+    for (size_t i = 0; i < n; i++) {
+        char *path = rs_path_join(parent, names[i]);
+        struct stat st;
+        if (lstat(path, &st) == 0 && S_ISDIR(st.st_mode) && stage_is_stale(path) && rs_remove_tree(path) == RS_OK)
+            removed++;
+        free(path);
+        free(names[i]);
+    }
+    free(names);
+    return removed;
+}
+
 rs_result rs_stage_begin(rs_stage *st, const char *final_dir)
 {
     st->final_dir = rs_strdup(final_dir);
@@ -438,6 +519,9 @@ rs_result rs_stage_begin(rs_stage *st, const char *final_dir)
         st->final_dir = st->tmp_dir = NULL;
         return RS_ERR;
     }
+    int swept = rs_stage_sweep(parent, rs_basename(st->final_dir));
+    if (swept)
+        rs_log("%s: removed %d staging folder(s) of processes that are gone", st->final_dir, swept);
     free(parent);
     rs_remove_tree(st->tmp_dir);
     /* the handler is in place before the folder exists: no window where an
@@ -450,6 +534,11 @@ rs_result rs_stage_begin(rs_stage *st, const char *final_dir)
         stage_release(st);
         return RS_ERR;
     }
+    if (rs_stage_mark(st->tmp_dir) != RS_OK) {
+        rs_error("%s: cannot write: %s", st->tmp_dir, strerror(errno));
+        rs_stage_abort(st);
+        return RS_ERR;
+    }
     return RS_OK;
 }
 
@@ -459,18 +548,28 @@ rs_result rs_stage_commit(rs_stage *st)
     rs_result rc = RS_OK;
     sigset_t mask;
     stage_block_signals(1, &mask);
+    /* the marker goes first: the output never holds it (a SIGKILL right
+     * here leaves the one folder no later sweep removes) */
+    char *marker = rs_path_join(st->tmp_dir, RS_STAGE_MARKER);
+    unlink(marker);
+    free(marker);
     if (rs_file_exists(st->final_dir)) {
         old = rs_sprintf("%s.old-%ld", st->final_dir, (long)getpid());
         rs_remove_tree(old);
         if (rename(st->final_dir, old) != 0) {
             rs_error("%s: cannot replace: %s", st->final_dir, strerror(errno));
             rc = RS_ERR;
+        } else {
+            rs_stage_mark(old); /* killed while it is removed: the next sweep does it */
         }
     }
     if (rc == RS_OK && rename(st->tmp_dir, st->final_dir) != 0) {
         rs_error("%s: cannot write: %s", st->final_dir, strerror(errno));
-        if (old)
-            rename(old, st->final_dir);
+        if (old && rename(old, st->final_dir) == 0) {
+            char *m = rs_path_join(st->final_dir, RS_STAGE_MARKER);
+            unlink(m);
+            free(m);
+        }
         rc = RS_ERR;
     }
     if (rc != RS_OK)

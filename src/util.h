@@ -89,9 +89,25 @@ typedef struct rs_stage {
     char *final_dir; /* the folder the user named */
     char *tmp_dir;   /* where to write now */
 } rs_stage;
+/* rs_stage_begin first removes the stale staging folders of FINAL (see
+ * rs_stage_sweep), then creates FINAL.tmp-PID holding the marker. */
 rs_result rs_stage_begin(rs_stage *st, const char *final_dir); /* RS_ERR: printed */
 rs_result rs_stage_commit(rs_stage *st); /* renames tmp onto final, frees; RS_ERR: printed */
 void rs_stage_abort(rs_stage *st);       /* removes tmp, frees */
+/* The marker file in every staging folder rsmc makes (FINAL.tmp-PID, the
+ * FINAL.old-PID a commit moves aside, gen's cache entries being written):
+ * one line "rsmc-staging PID HOST". Commit removes it before the rename,
+ * so no output keeps it. */
+#define RS_STAGE_MARKER ".rsmc-staging"
+/* Writes DIR/RS_STAGE_MARKER naming this process (silent; RS_ERR with errno). */
+rs_result rs_stage_mark(const char *dir);
+/* Removes the staging folders left in PARENT by processes that are gone (a
+ * SIGKILL, a crash): folders named BASE.tmp-* or BASE.old-* (BASE NULL: any
+ * NAME.tmp-*) that carry the marker of a process of this host that no longer
+ * exists (kill(PID, 0) fails with ESRCH). A folder without the marker, of a
+ * live process or of another host is never touched. Silent; returns how
+ * many it removed. */
+int rs_stage_sweep(const char *parent, const char *base);
 
 /* 64-bit content hash (XXH3-64) and its 16-digit lowercase hex form. */
 uint64_t rs_hash64(const void *data, size_t len, uint64_t seed);

@@ -75,13 +75,48 @@ rows=$(grep -cE '^-?[0-9.e-]+,-?[0-9.e-]+$' "$T/p.csv")
 check "--poisson is deterministic" cmp -s "$T/p.csv" "$T/p2.csv"
 check_err "--poisson 0" "--poisson 0" "$RSMC" gen --poisson 0
 
-# cache: second run copies from the cache, same bytes
+# cache: second run copies from the cache, same bytes. An entry is
+# CACHE/KEY-BUILD, its file list .rsmc-entry naming the variant key.
 "$RSMC" gen --preset seed --cache "$T/cache" -o "$T/c1" 2>/dev/null
-check "cache entry written" bash -c "ls '$T'/cache/$(python3 -c "import json;print(json.load(open('$T/c1/manifest.json'))['variant_key'])")-*/manifest.json >/dev/null"
+VKEY=$(python3 -c "import json;print(json.load(open('$T/c1/manifest.json'))['variant_key'])")
+E=$(grep -l "^key $VKEY\$" "$T"/cache/*-*/.rsmc-entry 2>/dev/null | head -1)
+E=${E%/.rsmc-entry}
+check "cache entry written, its file list names the variant key" test -n "$E" -a -f "$E/manifest.json"
 RSMC_VERBOSE=1 "$RSMC" gen --preset seed --cache "$T/cache" -o "$T/c2" 2>"$T/c2.log"
 check "cache hit" grep -q "from cache" "$T/c2.log"
 check "cache hit gives identical output" diff -r "$T/c1" "$T/c2"
 check "cache output equals uncached output" diff -r "$O" "$T/c2"
+check "no file list or staging marker in the output" bash -c "! find '$T/c2' -name '.rsmc-*' | grep -q ."
+
+# a damaged entry: one warning line, exit 0, the bytes of a --no-cache run,
+# and the entry repaired (the next run is a silent hit)
+damaged() { # NAME CMD... (CMD damages the entry $E)
+    local n=$1; shift
+    "$@"
+    "$RSMC" gen --preset seed --cache "$T/cache" -o "$T/cd" >"$T/cd.out" 2>"$T/cd.err"
+    local rc=$? lines
+    lines=$(grep -c '' "$T/cd.err")
+    if [ "$rc" -eq 0 ] && [ "$lines" -eq 1 ] && grep -q "warning: gen: cache entry .* is damaged" "$T/cd.err"; then
+        ok "damaged cache ($n): one warning, exit 0"
+    else
+        notok "damaged cache ($n): exit $rc, $lines lines: $(head -c 300 "$T/cd.err")"
+    fi
+    check "damaged cache ($n): output = --no-cache output" diff -r "$O" "$T/cd"
+    RSMC_VERBOSE=1 "$RSMC" gen --preset seed --cache "$T/cache" -o "$T/cd" 2>"$T/cd.log"
+    if grep -q "from cache" "$T/cd.log" && ! grep -q warning "$T/cd.log" && diff -r "$O" "$T/cd" >/dev/null &&
+        diff -r -x .rsmc-entry "$O" "$E" >/dev/null; then
+        ok "damaged cache ($n): entry repaired"
+    else
+        notok "damaged cache ($n): entry not repaired: $(head -c 300 "$T/cd.log")"
+    fi
+}
+damaged "SPIR-V module replaced by 7 bytes" bash -c "printf 'garbage' >'$E/spv/vk/ssao.frag.spv'"
+damaged "file truncated" truncate -s 1000 "$E/spv/gl/lighting.frag.spv"
+damaged "one byte changed, same size" python3 -c "
+import sys; p = sys.argv[1]; d = bytearray(open(p, 'rb').read()); d[100] ^= 1; open(p, 'wb').write(d)" "$E/glsl/lighting.frag"
+damaged "one file deleted" rm "$E/manifest.json"
+damaged "file list deleted" rm "$E/.rsmc-entry"
+damaged "file list edited" sed -i 's/^f \([0-9a-f]*\) /f 0000000000000000 /' "$E/.rsmc-entry"
 "$RSMC" gen --preset seed -o "$T/c3" 2>/dev/null
 check "default cache under XDG_CACHE_HOME" test -d "$XDG_CACHE_HOME/rsmc"
 
