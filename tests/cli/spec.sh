@@ -116,6 +116,21 @@ if mgen --sweep rsm.samples=8,9 --sweep ssao.kernel=4,5 -o "$T/mc1" &&
     rm -rf "$MC"/rsmc/[0-9a-f]*-* # the variant entries, so gen reaches the modules
     if mgen --sweep rsm.samples=10,11 --sweep ssao.kernel=6,7 -o "$T/mc4"; then
         check "module cache: damaged modules are compiled again (same bytes)" diff -r "$T/mc4" "$T/mc2n"
+        # one damaged module (one this sweep reads: just rewritten): one
+        # warning line, the same bytes, and the file replaced
+        f1=$(ls -t "$MC"/rsmc/modules/*.mod | head -1)
+        python3 -c 'import sys; p = sys.argv[1]; d = bytearray(open(p, "rb").read()); d[-20] ^= 4; open(p, "wb").write(d)' "$f1"
+        cp "$f1" "$T/damaged.mod"
+        rm -rf "$MC"/rsmc/[0-9a-f]*-*
+        mgen --sweep rsm.samples=10,11 --sweep ssao.kernel=6,7 -o "$T/mc5"
+        nw=$(grep -c 'warning: gen: module cache file .* is damaged' "$T/mgen.out")
+        check "module cache: one damaged module, one warning ($nw) naming it" \
+            bash -c "[ $nw -eq 1 ] && grep -qF '$f1' '$T/mgen.out' && [ \$(grep -c '' '$T/mgen.out') -eq 1 ]"
+        check "module cache: ... same bytes as --no-cache" diff -r "$T/mc5" "$T/mc2n"
+        rm -rf "$MC"/rsmc/[0-9a-f]*-*
+        mgen --sweep rsm.samples=10,11 --sweep ssao.kernel=6,7 -o "$T/mc6"
+        check "module cache: ... and the file repaired (no warning next time)" \
+            bash -c "! grep -q warning '$T/mgen.out' && ! cmp -s '$f1' '$T/damaged.mod'"
     else
         notok "module cache: gen with damaged modules failed: $(head -c 300 "$T/mgen.out")"
     fi
