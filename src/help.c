@@ -262,11 +262,13 @@ static void print_top(FILE *f)
           f);
 }
 
-/* `rsmc help scenes`: each bundled name and the file it stands for, one a
- * line (the bash completion reads the first column). */
+/* `rsmc help scenes`: each bundled name whose model is there and the file
+ * it stands for, one a line (the bash completion reads the first column of
+ * the indented lines), then one unindented line naming the scenes whose
+ * models are not there and how to add them. */
 static void print_scenes(FILE *f)
 {
-    char *names = rs_scene_names();
+    char *names = rs_scene_names(RS_SCENES_LOADABLE);
     fputs("bundled scenes (rsmc run ... NAME; a path that exists wins over a name):\n", f);
     for (char *tok = names, *end; *tok; tok = end) {
         end = strstr(tok, ", ");
@@ -282,6 +284,15 @@ static void print_scenes(FILE *f)
         free(path);
     }
     free(names);
+    char *missing = rs_scene_names(RS_SCENES_MISSING);
+    char *dir = rs_data_dir("scenes", "cornell-box/cornell.ini");
+    if (*missing)
+        fprintf(f,
+                "not listed, their models are not here: %s (set RSMC_SCENES=DIR, the folder that holds "
+                "the shared scene models; %s/README.md)\n",
+                missing, dir ? dir : "scenes");
+    free(dir);
+    free(missing);
 }
 
 rs_result rs_help_print(FILE *f, const char *cmd)

@@ -146,14 +146,98 @@ static int match_name(const char *path, const char *stem, void *ctx)
     return 1;
 }
 
+char *rs_scene_model_path(const char *ini_path, const char *p)
+{
+    char *dir = rs_dirname(ini_path);
+    char *out;
+    static const char prefix[] = "$RSMC_SCENES/";
+    if (strncmp(p, prefix, sizeof prefix - 1) == 0) {
+        const char *env = getenv("RSMC_SCENES");
+        char *root;
+        if (env && env[0]) {
+            root = rs_strdup(env);
+        } else {
+            static const char *const tries[] = {"/../shared/scenes", "/../../shared/scenes",
+                                                "/../../../shared/scenes"};
+            root = NULL;
+            for (size_t i = 0; i < RS_COUNT(tries) && !root; i++) {
+                char *c = rs_sprintf("%s%s", dir, tries[i]);
+                if (rs_is_dir(c))
+                    root = c;
+                else
+                    free(c);
+            }
+            if (!root)
+                root = rs_sprintf("%s%s", dir, tries[1]);
+        }
+        out = rs_path_join(root, p + sizeof prefix - 1);
+        free(root);
+    } else if (p[0] == '/') {
+        out = rs_strdup(p);
+    } else {
+        out = rs_path_join(dir, p);
+    }
+    free(dir);
+    return out;
+}
+
+/* S without blanks at either end, in place. */
+static char *trim(char *s)
+{
+    s += strspn(s, " \t");
+    size_t n = strlen(s);
+    while (n && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\r'))
+        s[--n] = 0;
+    return s;
+}
+
+char *rs_scene_ini_model(const char *ini)
+{
+    char *text = rs_read_file_quiet(ini, NULL), *save = NULL, *written = NULL;
+    int in_model = 0;
+    for (char *ln = text ? strtok_r(text, "\n", &save) : NULL; ln; ln = strtok_r(NULL, "\n", &save)) {
+        ln = trim(ln);
+        if (*ln == ';' || *ln == '#' || !*ln)
+            continue;
+        if (*ln == '[') {
+            char *close = strchr(ln, ']');
+            in_model = close && close - ln == 6 && !strncmp(ln, "[model", 6);
+            continue;
+        }
+        char *sep = strpbrk(ln, "=:");
+        if (!in_model || !sep)
+            continue;
+        *sep = 0;
+        if (strcmp(trim(ln), "path"))
+            continue;
+        char *v = sep + 1;
+        for (char *c = v; (c = strchr(c, ';')); c++) /* " ;" starts a comment */
+            if (c > v && (c[-1] == ' ' || c[-1] == '\t')) {
+                *c = 0;
+                break;
+            }
+        written = trim(v); /* the loader refuses a second one: the first is it */
+        break;
+    }
+    char *out = written && *written ? rs_scene_model_path(ini, written) : NULL;
+    free(text);
+    return out;
+}
+
 typedef struct name_list {
     char **v;
     int n, cap;
+    int which; /* RS_SCENES_LOADABLE or RS_SCENES_MISSING */
 } name_list;
 
 static int add_name(const char *path, const char *stem, void *ctx)
 {
     name_list *l = ctx;
+    char *model = rs_scene_ini_model(path);
+    int there = model && rs_file_exists(model) && !rs_is_dir(model);
+    free(model);
+    if (there != (l->which == RS_SCENES_LOADABLE))
+        return 0;
     if (l->n == l->cap) {
         l->cap = l->cap ? l->cap * 2 : 16;
         l->v = rs_realloc(l->v, (size_t)l->cap * sizeof *l->v);
@@ -162,10 +246,10 @@ static int add_name(const char *path, const char *stem, void *ctx)
     return 0;
 }
 
-char *rs_scene_names(void)
+char *rs_scene_names(int which)
 {
     char *dir = scenes_dir();
-    name_list l = {0};
+    name_list l = {.which = which};
     if (dir)
         each_ini(dir, add_name, &l);
     free(dir);
@@ -211,7 +295,7 @@ rs_result rs_scene_find(const char *arg, char **path)
         *path = rs_strdup(arg);
         return RS_OK;
     }
-    char *names = rs_scene_names();
+    char *names = rs_scene_names(RS_SCENES_LOADABLE);
     if (dir)
         rs_error("scene %s: not a file and not a bundled scene (bundled in %s: %s)", arg, dir, names);
     else

@@ -31,7 +31,22 @@ char *rs_data_dir(const char *name, const char *probe);
 rs_result rs_scene_find(const char *arg, char **path);
 
 /* The bundled scene names, sorted and comma-separated, malloc'd ("" when
- * there is no scenes folder). */
-char *rs_scene_names(void);
+ * there is no scenes folder): RS_SCENES_LOADABLE those whose model file is
+ * there (the bundled Cornell box always is), RS_SCENES_MISSING the others
+ * (their models are not installed: RSMC_SCENES=DIR names their folder). */
+enum { RS_SCENES_LOADABLE, RS_SCENES_MISSING };
+char *rs_scene_names(int which);
+
+/* The model file that scene INI INI_PATH names with WRITTEN (its [model]
+ * path as written), malloc'd: relative to the INI's folder, or, for
+ * "$RSMC_SCENES/REST", REST in $RSMC_SCENES, or when that is unset or empty
+ * in the first existing of <INI folder>/../shared/scenes,
+ * ../../shared/scenes, ../../../shared/scenes (else the second). */
+char *rs_scene_model_path(const char *ini_path, const char *written);
+/* The model file of scene INI INI ([model] path, resolved as above),
+ * malloc'd; NULL when the file cannot be read or names none. Silent: a
+ * line scan with the rules of src/ini_file.h (the scene loader reports
+ * what is wrong with a file). */
+char *rs_scene_ini_model(const char *ini);
 
 #endif

@@ -1,16 +1,13 @@
 /* scene.c — scene INI (SPEC §6) parsing and validation, framing defaults,
  * the light matrix. The model itself is read by scene_model.c.
  *
- * Model paths in a scene INI are relative to the INI's folder. A path that
- * starts with "$RSMC_SCENES/" takes the rest relative to the folder named by
- * the environment variable RSMC_SCENES; if that is unset or empty, to the
- * first of "<INI folder>/../shared/scenes", "<INI folder>/../../shared/scenes",
- * "<INI folder>/../../../shared/scenes" that exists (for an INI in the repo's
- * scenes/ folder that is the repo's sibling ../shared/scenes, the project's
- * default), else the second one. */
+ * Model paths in a scene INI are resolved by rs_scene_model_path
+ * (src/paths.h): relative to the INI's folder, or "$RSMC_SCENES/..." in
+ * RSMC_SCENES (unset: the project's ../shared/scenes found upwards). */
 #include "scene.h"
 
 #include "mathx.h"
+#include "paths.h"
 #include "util.h"
 
 #include <ini.h>
@@ -277,43 +274,6 @@ static int ini_handler_fn(void *user, const char *section, const char *name, con
     return 1;
 }
 
-/* ---- paths ---------------------------------------------------------------- */
-
-static char *expand_model_path(const char *ini_path, const char *p)
-{
-    char *dir = rs_dirname(ini_path);
-    char *out;
-    static const char prefix[] = "$RSMC_SCENES/";
-    if (strncmp(p, prefix, sizeof prefix - 1) == 0) {
-        const char *env = getenv("RSMC_SCENES");
-        char *root;
-        if (env && env[0]) {
-            root = rs_strdup(env);
-        } else {
-            static const char *const tries[] = {"/../shared/scenes", "/../../shared/scenes",
-                                                "/../../../shared/scenes"};
-            root = NULL;
-            for (size_t i = 0; i < RS_COUNT(tries) && !root; i++) {
-                char *c = rs_sprintf("%s%s", dir, tries[i]);
-                if (rs_is_dir(c))
-                    root = c;
-                else
-                    free(c);
-            }
-            if (!root)
-                root = rs_sprintf("%s%s", dir, tries[1]);
-        }
-        out = rs_path_join(root, p + sizeof prefix - 1);
-        free(root);
-    } else if (p[0] == '/') {
-        out = rs_strdup(p);
-    } else {
-        out = rs_path_join(dir, p);
-    }
-    free(dir);
-    return out;
-}
-
 /* ---- framing ------------------------------------------------------------------ */
 
 static void frame_defaults(rs_scene *s)
@@ -436,6 +396,85 @@ static int apply_ini(rs_scene *s, const ini_state *st, const char *file)
     return RS_OK;
 }
 
+/* Parses scene INI PATH into ST and resolves its model file into *MODEL
+ * (malloc'd), which must exist. RS_ERR: one line printed, ST freed. */
+static int parse_scene_ini(const char *path, ini_state *st, char **model)
+{
+    *model = NULL;
+    size_t len = 0;
+    char *text = rs_read_file(path, &len);
+    if (!text)
+        return RS_ERR;
+    *st = (ini_state){.file = path, .text = text, .len = len};
+    int rc = ini_parse_stream(ini_reader_fn, st, ini_handler_fn, st);
+    if (!st->failed && rc != 0) {
+        /* a line inih could not parse (no '=' or ']') */
+        int line = rc > 0 ? rc : st->line;
+        const char *p = text;
+        for (int i = 1; i < line && p; i++) {
+            p = strchr(p, '\n');
+            if (p)
+                p++;
+        }
+        char shown[80] = "";
+        if (p) {
+            size_t n = strcspn(p, "\r\n");
+            if (n >= sizeof shown)
+                n = sizeof shown - 1;
+            memcpy(shown, p, n);
+            shown[n] = '\0';
+        }
+        rs_error("%s:%d: '%s': cannot parse line (want [section] or key = value)", path, line, shown);
+        st->failed = 1;
+    }
+    if (!st->failed && st->line_too_long) {
+        rs_error("%s:%d: line longer than %d characters", path, st->line_too_long, INI_MAX_LINE - 2);
+        st->failed = 1;
+    }
+    if (!st->failed && !st->model_path) {
+        rs_error("%s: model.path=: missing (a scene names its model in [model] path)", path);
+        st->failed = 1;
+    }
+    free(text);
+    st->text = NULL;
+    if (!st->failed) {
+        *model = rs_scene_model_path(path, st->model_path);
+        if (!rs_file_exists(*model) || rs_is_dir(*model)) {
+            int shared = !strncmp(st->model_path, "$RSMC_SCENES/", 13);
+            rs_error("%s:%d: model.path=%s: %s: cannot load: no such file%s", path, st->given[K_MODEL_PATH],
+                     st->model_path, *model,
+                     shared ? " (set RSMC_SCENES=DIR, the folder that holds the shared scene models)" : "");
+            st->failed = 1;
+            free(*model);
+            *model = NULL;
+        }
+    }
+    if (st->failed) {
+        ini_state_free(st);
+        return RS_ERR;
+    }
+    return RS_OK;
+}
+
+int rs_scene_check(const char *path)
+{
+    char ext[16];
+    rs_extension(path, ext, sizeof ext);
+    if (strcmp(ext, "ini") != 0) {
+        if (rs_file_exists(path) && !rs_is_dir(path))
+            return RS_OK;
+        rs_error("%s: cannot load: no such file", path);
+        return RS_ERR;
+    }
+    ini_state st;
+    char *model = NULL;
+    if (parse_scene_ini(path, &st, &model) != RS_OK)
+        return RS_ERR;
+    free(model);
+    ini_state_free(&st);
+    return RS_OK;
+}
+
 int rs_scene_load(const char *path, rs_scene *out)
 {
     double t0 = rs_now();
@@ -455,53 +494,16 @@ int rs_scene_load(const char *path, rs_scene *out)
         return RS_OK;
     }
 
-    size_t len = 0;
-    char *text = rs_read_file(path, &len);
-    if (!text)
+    ini_state st;
+    char *model = NULL;
+    if (parse_scene_ini(path, &st, &model) != RS_OK)
         return RS_ERR;
-    ini_state st = {.file = path, .text = text, .len = len};
-    int rc = ini_parse_stream(ini_reader_fn, &st, ini_handler_fn, &st);
-    if (!st.failed && rc != 0) {
-        /* a line inih could not parse (no '=' or ']') */
-        int line = rc > 0 ? rc : st.line;
-        const char *p = text;
-        for (int i = 1; i < line && p; i++) {
-            p = strchr(p, '\n');
-            if (p)
-                p++;
-        }
-        char shown[80] = "";
-        if (p) {
-            size_t n = strcspn(p, "\r\n");
-            if (n >= sizeof shown)
-                n = sizeof shown - 1;
-            memcpy(shown, p, n);
-            shown[n] = '\0';
-        }
-        rs_error("%s:%d: '%s': cannot parse line (want [section] or key = value)", path, line, shown);
-        st.failed = 1;
-    }
-    if (!st.failed && st.line_too_long) {
-        rs_error("%s:%d: line longer than %d characters", path, st.line_too_long, INI_MAX_LINE - 2);
-        st.failed = 1;
-    }
-    if (!st.failed && !st.model_path) {
-        rs_error("%s: model.path=: missing (a scene names its model in [model] path)", path);
-        st.failed = 1;
-    }
-    free(text);
-    if (st.failed) {
-        ini_state_free(&st);
-        return RS_ERR;
-    }
-
-    char *model = expand_model_path(path, st.model_path);
     mo.path = model;
     mo.up_z = st.up_z;
     mo.scale = st.given[K_MODEL_SCALE] ? st.vec[K_MODEL_SCALE][0] : 1.0f;
     mo.hide = st.hide;
     mo.n_hide = st.n_hide;
-    rc = rs_scene_load_model(out, &mo);
+    int rc = rs_scene_load_model(out, &mo);
     free(model);
     if (rc == RS_OK) {
         frame_defaults(out);

@@ -79,6 +79,12 @@ typedef struct rs_scene {
  * missing file, unknown section/key, bad number, model without triangles. */
 int rs_scene_load(const char *path, rs_scene *out);
 void rs_scene_free(rs_scene *s);
+/* What rs_scene_load checks before it reads the model, without reading it:
+ * a scene INI parses (every key and value) and names a model file that is
+ * there; any other path is a file that is there. RS_OK, or RS_ERR with one
+ * line printed ("INI:LINE: model.path=...: FILE: cannot load: no such
+ * file"). For planners (rsmc matrix) that must not load every model. */
+int rs_scene_check(const char *path);
 
 /* Light matrices (SPEC §2): eye at c - d * D/2, looking along d, width W,
  * depth range [0, D] -> [0,1]. Writes light view_proj. The light's up
