@@ -16,15 +16,18 @@
 #include "cli.h"
 #include "ini_file.h"
 #include "matrix.h"
+#include "scene.h"
 #include "util.h"
+#include "variant.h"
 
 static const char *const known_backends[] = {"gl", "vk", "gl-spirv", "null"};
 
 typedef struct parse_ctx {
     mx_matrix *m;
     const char *path;
-    int sec_kind; /* 0 [matrix], 1 [variant], 2 [scene], 3 [compare] */
-    int idx;      /* the current variant/scene/compare */
+    int sec_kind;   /* 0 [matrix], 1 [variant], 2 [scene], 3 [compare] */
+    int idx;        /* the current variant/scene/compare */
+    char want[RS_PATH_MAX + 400]; /* a message made for one value */
 } parse_ctx;
 
 int mx_backend_index(const mx_matrix *m, const char *name)
@@ -146,12 +149,45 @@ static rs_result parse_checks(mx_matrix *m, const char *v)
 /* ---- the INI handler: one function per section kind; each returns NULL or
  * what the value should have been --------------------------------------- */
 
-static const char *matrix_key(mx_matrix *m, const char *key, const char *v, int line)
+/* The words KEY=VALUE of a `set`, each checked as gen checks a --set (a
+ * key gen knows, a value it takes), so that a matrix cannot plan a variant
+ * that gen refuses. NULL, or the first bad word's message in WANT. */
+static const char *check_sets(const char *words, char *want, size_t cap)
+{
+    char *t = rs_strdup(words), *save = NULL;
+    const char *bad = NULL;
+    for (char *tok = strtok_r(t, " \t", &save); tok && !bad; tok = strtok_r(NULL, " \t", &save)) {
+        char *eq = strchr(tok, '=');
+        char canon[RS_PATH_MAX + 64], err[RS_PATH_MAX + 256];
+        if (!eq || eq == tok) {
+            snprintf(want, cap, "'%s': want blank-separated KEY=VALUE words", tok);
+            bad = want;
+            break;
+        }
+        *eq = 0;
+        if (rs_variant_canonical_value(tok, eq + 1, canon, sizeof canon, err, sizeof err) != RS_OK) {
+            /* "variant: KEY=VALUE: reason, want RANGE" */
+            const char *why = !strncmp(err, "variant: ", 9) ? err + 9 : err;
+            snprintf(want, cap, "%s", why);
+            bad = want;
+        }
+    }
+    free(t);
+    return bad;
+}
+
+static const char *matrix_key(parse_ctx *c, mx_matrix *m, const char *key, const char *v, int line)
 {
     if (!strcmp(key, "preset")) {
+        /* gen's presets (src/variant.c rs_variant_preset) */
+        if (strcmp(v, "seed") && strcmp(v, "fast"))
+            return "unknown preset, want seed or fast";
         free(m->preset);
         m->preset = rs_strdup(v);
     } else if (!strcmp(key, "set")) {
+        const char *bad = check_sets(v, c->want, sizeof c->want);
+        if (bad)
+            return bad;
         append_words(&m->sets, v);
     } else if (!strcmp(key, "backends")) {
         if (parse_backends(m, v) != RS_OK)
@@ -188,9 +224,12 @@ static const char *matrix_key(mx_matrix *m, const char *key, const char *v, int 
     return NULL;
 }
 
-static const char *variant_key(mx_variant *v, const char *key, const char *val)
+static const char *variant_key(parse_ctx *c, mx_variant *v, const char *key, const char *val)
 {
     if (!strcmp(key, "set")) {
+        const char *bad = check_sets(val, c->want, sizeof c->want);
+        if (bad)
+            return bad;
         append_words(&v->sets, val);
     } else if (!strcmp(key, "product")) {
         if ((v->product = parse_yes_no(val)) < 0)
@@ -308,9 +347,9 @@ static int on_key(void *user, const char *section, const char *key, const char *
     if (!*section)
         want = "key before any section (want [matrix] first)";
     else if (c->sec_kind == 0)
-        want = matrix_key(m, key, value, line);
+        want = matrix_key(c, m, key, value, line);
     else if (c->sec_kind == 1)
-        want = variant_key(&m->variants[c->idx], key, value);
+        want = variant_key(c, &m->variants[c->idx], key, value);
     else if (c->sec_kind == 2)
         want = scene_key(m, &m->scenes[c->idx], key, value, line);
     else
@@ -396,6 +435,10 @@ static rs_result validate_scene(mx_matrix *m, mx_scene *sc)
         rs_error("%s: [scene %s]: path missing", m->path, sc->name);
         return RS_ERR;
     }
+    /* the scene file as run reads it (keys, values, its model file), not
+     * the model itself: "SCENE.ini:LINE: ..." */
+    if (rs_scene_check(sc->path) != RS_OK)
+        return RS_ERR;
     if (!sc->n_sizes) {
         memcpy(sc->w, m->w, sizeof sc->w), memcpy(sc->h, m->h, sizeof sc->h);
         sc->n_sizes = m->n_sizes;

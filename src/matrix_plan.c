@@ -18,6 +18,7 @@
 #include <cjson/cJSON.h>
 
 #include "matrix.h"
+#include "paths.h"
 #include "util.h"
 
 enum { J_GEN, J_RUN, J_DIFF, J_SAME, J_REF, J_MODES, J_GOLDEN, J_COMPARE, J_STORE };
@@ -347,50 +348,17 @@ static void list_files(const char *dir, int deep, char ***list, int *n)
     free(names);
 }
 
-/* the scene's [model] path (with $RSMC_SCENES/ as scene.c reads it) */
-static char *model_path(const char *scene)
-{
-    char *text = rs_read_file_quiet(scene, NULL), *save = NULL, *out = NULL;
-    int in_model = 0;
-    for (char *ln = text ? strtok_r(text, "\r\n", &save) : NULL; ln && !out;
-         ln = strtok_r(NULL, "\r\n", &save)) {
-        ln += strspn(ln, " \t");
-        if (*ln == '[')
-            in_model = !strncmp(ln, "[model]", 7);
-        else if (in_model && !strncmp(ln, "path", 4) && strchr(ln, '=')) {
-            char *v = strchr(ln, '=') + 1, *c = strstr(v, " ;");
-            v += strspn(v, " \t");
-            if (c)
-                *c = 0;
-            for (size_t l = strlen(v); l && (v[l - 1] == ' ' || v[l - 1] == '\t'); l--)
-                v[l - 1] = 0;
-            const char *env = getenv("RSMC_SCENES");
-            if (!strncmp(v, "$RSMC_SCENES/", 13) && env && *env)
-                out = rs_path_join(env, v + 13);
-            else {
-                char *dir = rs_dirname(scene);
-                out = v[0] == '/' ? rs_strdup(v) : rs_path_join(dir, v);
-                free(dir);
-            }
-        }
-    }
-    free(text);
-    return out;
-}
-
 /* the scene file, its model and the model's folder (materials, textures) */
 static rs_result scene_inputs(const mx_scene *sc, char ***list, int *n)
 {
     *list = rs_realloc(*list, sizeof(char *) * (size_t)(*n + 1));
     (*list)[(*n)++] = rs_strdup(sc->path);
-    char *mp = model_path(sc->path);
+    char ext[8];
+    rs_extension(sc->path, ext, sizeof ext);
+    /* there: mx_load checked the scene (rs_scene_check) */
+    char *mp = !strcmp(ext, "ini") ? rs_scene_ini_model(sc->path) : NULL;
     if (!mp)
-        return RS_OK; /* no [model]: rsmc run reports it */
-    if (!rs_file_exists(mp)) {
-        rs_error("%s: [model] path: %s not found (set RSMC_SCENES)", sc->path, mp);
-        free(mp);
-        return RS_ERR;
-    }
+        return RS_OK; /* a model file itself */
     char *dir = rs_dirname(mp);
     list_files(dir, 0, list, n);
     free(dir), free(mp);

@@ -40,6 +40,33 @@ bad "bad compare end" 'bad.ini:8: \[compare x\] b = c/seed/baked: want SCENE/VAR
 a = c/seed/baked/gl
 b = c/seed/baked"
 bad "bad section" 'bad.ini:1: \[thing x\]: want \[matrix\]' "[thing x]"
+# what gen and run would refuse is refused when the graph is planned
+bad "unknown key in a variant's set" "bad.ini:4: \[variant v\] set = rsm.samples=8 rsm.bogus=1: unknown key 'rsm.bogus'" "[matrix]
+backends = gl
+[variant v]
+set = rsm.samples=8 rsm.bogus=1"
+bad "bad value in a variant's set" 'bad.ini:4: \[variant v\] set = rsm.samples=-4: rsm.samples=-4: out of range, want 1\.\.1024' "[matrix]
+backends = gl
+[variant v]
+set = rsm.samples=-4"
+bad "bad value in [matrix] set" 'bad.ini:2: \[matrix\] set = pcss.mode=soft: pcss.mode=soft: unknown value' "[matrix]
+set = pcss.mode=soft"
+bad "a set word without =" "bad.ini:2: \[matrix\] set = rsm.samples: 'rsm.samples': want blank-separated KEY=VALUE words" "[matrix]
+set = rsm.samples"
+bad "unknown preset" 'bad.ini:2: \[matrix\] preset = slow: unknown preset' "[matrix]
+preset = slow"
+bad "bad size of a scene" 'bad.ini:6: \[scene c\] sizes = 64x64 99999x8: want 1\.\.8 sizes' "$GOOD
+sizes = 64x64 99999x8"
+sed 's/^fov = 40/fov = 40\nzoom = 2/' "$CORNELL" >"$T/s_key.ini"
+bad "a scene file with an unknown key" 's_key\.ini:[0-9]+: camera\.zoom=2: unknown key' "[matrix]
+[variant seed]
+[scene c]
+path = $T/s_key.ini"
+sed 's#^path = .*#path = $RSMC_SCENES/no-such/model.obj#' "$CORNELL" >"$T/s_model.ini"
+bad "a scene whose model is not there" 's_model\.ini:[0-9]+: model\.path=\$RSMC_SCENES/no-such/model\.obj: .*/no-such/model\.obj: cannot load: no such file \(set RSMC_SCENES' "[matrix]
+[variant seed]
+[scene c]
+path = $T/s_model.ini"
 bad "bad --shard" '--shard wants K/N.*4/3' "$GOOD" --shard 4/3
 TEST_TOTAL_SHARDS=3 TEST_SHARD_INDEX=3 bad "bad TEST_SHARD_INDEX" 'TEST_TOTAL_SHARDS=3 TEST_SHARD_INDEX=3' "$GOOD"
 
