@@ -238,7 +238,7 @@ static void print_top(FILE *f)
     for (size_t i = 0; i < RS_COUNT(cmds); i++)
         fprintf(f, "  %-22s %s\n", cmds[i].name, cmds[i].brief);
     fputs("  help [COMMAND]         this help, or a command's options and defaults\n"
-          "  help scenes            the bundled scene names and their files\n"
+          "  help scenes            the bundled scenes that can load, with their files\n"
           "  --version              rsmc's version and the library versions it was built with\n"
           "\n"
           "A typical session (cornell is the bundled Cornell box):\n"

@@ -43,6 +43,27 @@ check "the diff wrote its report" test -s d/report.html
 check_exit "installed ref of the gl run" 0 rsmc ref run-gl
 check "help scenes lists the installed scenes" grep -qE "^  cornell +$P/share/rsmc/scenes/cornell-box/cornell\.ini$" \
     <(rsmc help scenes)
+# the shared models are not installed: without RSMC_SCENES only cornell
+# loads, so only cornell is listed, and one line says how to add the others
+env -u RSMC_SCENES rsmc help scenes >"$T/hs"
+check "without RSMC_SCENES, help scenes lists cornell only" \
+    test "$(sed -n 's/^  \([^ ]*\) .*/\1/p' "$T/hs" | tr '\n' ' ')" = "cornell "
+check "... and one line naming the others and RSMC_SCENES" \
+    bash -c '[ $(grep -c "" "$1") -eq 3 ] && grep -q "^not listed.*: bunny, bunny-144k, conference, nefertiti, sponza (set RSMC_SCENES=DIR" "$1"' _ "$T/hs"
+check_err "without RSMC_SCENES, run bunny is one line naming the INI line and the model" \
+    "share/rsmc/scenes/bunny\.ini:[0-9]+: model\.path=\\\$RSMC_SCENES/stanford-bunny/bun_zipper\.ply: .*bun_zipper\.ply: cannot load: no such file \(set RSMC_SCENES" \
+    env -u RSMC_SCENES rsmc run --shaders sh --backend null bunny -W 16 -H 16 -o run-bunny
+if [ -f "$RSMC_SCENES/stanford-bunny/bun_zipper.ply" ]; then
+    check "with RSMC_SCENES, help scenes lists bunny" grep -qE "^  bunny +$P/share/rsmc/scenes/bunny\.ini$" <(rsmc help scenes)
+    check_exit "with RSMC_SCENES, the installed run of bunny" 0 \
+        rsmc run --shaders sh --backend null bunny -W 16 -H 16 -o run-bunny2
+else
+    skip "with RSMC_SCENES, the installed bunny" "no $RSMC_SCENES/stanford-bunny/bun_zipper.ply"
+fi
+models=$(cd "$P/share/rsmc" && find . -type f ! -name '*.ini' ! -name '*.md' ! -name '*.txt' ! -path './templates/*' | sort | tr '\n' ' ')
+check "the only model installed is the Cornell box ($models)" \
+    test "$models" = "./scenes/cornell-box/CornellBox-Original.mtl ./scenes/cornell-box/CornellBox-Original.obj "
+check "share/rsmc is small ($(du -sk "$P/share/rsmc" | cut -f1) KB)" test "$(du -sk "$P/share/rsmc" | cut -f1)" -lt 1024
 check_err "RSMC_TEMPLATES still wins (a bad one is one line)" "RSMC_TEMPLATES=$T/none: not a folder" \
     env RSMC_TEMPLATES="$T/none" rsmc gen --preset seed -o sh2
 check "nothing was written into the repository's scenes or templates" \
@@ -59,6 +80,8 @@ check "completion: --backend values" bash -c '[ "$(echo $1)" = "gl gl-spirv" ]' 
 check "completion: gen options from rsmc help gen" \
     bash -c '[ "$(echo $1 | tr " " "\n" | sort | tr "\n" " ")" = "--seed --set --sweep " ]' _ "$(complete_words rsmc gen --s)"
 check "completion: bundled scene names" bash -c 'echo "$1" | grep -qx cornell' _ "$(complete_words rsmc run co)"
+check "completion without RSMC_SCENES: cornell, not bunny" bash -c 'echo "$1" | grep -qx cornell && ! echo "$1" | grep -qx bunny' \
+    _ "$(unset RSMC_SCENES; complete_words rsmc run '')"
 
 # ---- uninstall -----------------------------------------------------------------
 cd "$ROOT" || exit 1
