@@ -119,6 +119,20 @@ damaged "file list deleted" rm "$E/.rsmc-entry"
 damaged "file list edited" sed -i 's/^f \([0-9a-f]*\) /f 0000000000000000 /' "$E/.rsmc-entry"
 "$RSMC" gen --preset seed -o "$T/c3" 2>/dev/null
 check "default cache under XDG_CACHE_HOME" test -d "$XDG_CACHE_HOME/rsmc"
+# the cache key is made before baking: it must still cover what the bake
+# reads (a point set's CSV file, by its bytes) and the templates' name in
+# the headers (RSMC_TEMPLATES)
+"$RSMC" gen --poisson 16 --seed 3 >"$T/pts.csv"
+"$RSMC" gen --set rsm.points="$T/pts.csv" --cache "$T/cache" -o "$T/k1" 2>/dev/null
+"$RSMC" gen --poisson 16 --seed 4 >"$T/pts.csv"
+"$RSMC" gen --set rsm.points="$T/pts.csv" --cache "$T/cache" -o "$T/k2" 2>/dev/null
+"$RSMC" gen --set rsm.points="$T/pts.csv" --no-cache -o "$T/k3" 2>/dev/null
+check "cache: an edited points CSV is a miss (= --no-cache output)" diff -r "$T/k2" "$T/k3"
+check "... which differs from the first" bash -c "! diff -r '$T/k1' '$T/k2' >/dev/null"
+rm -rf "$T/tcopy"; cp -r "$ROOT/templates" "$T/tcopy"
+RSMC_TEMPLATES="$T/tcopy" "$RSMC" gen --preset seed --cache "$T/cache" -o "$T/k4" 2>/dev/null
+RSMC_TEMPLATES="$T/tcopy" "$RSMC" gen --preset seed --no-cache -o "$T/k5" 2>/dev/null
+check "cache: RSMC_TEMPLATES of the same bytes, other name: = its --no-cache output" diff -r "$T/k4" "$T/k5"
 
 # dynamic mode
 check_exit "dynamic mode exits 0" 0 "$RSMC" gen --preset seed --mode dynamic --no-cache -o "$T/dyn"
