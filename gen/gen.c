@@ -425,7 +425,8 @@ static int fill_entry(const char *dir, const char *tmp, const char *key)
         if (!data || put_file(tmp, files[i], data, len) != RS_OK)
             rc = RS_ERR;
         else
-            rs_buf_printf(&b, "f %016llx %zu %s\n", (unsigned long long)rs_hash64(data, len, 0), len, files[i]);
+            rs_buf_printf(&b, "f %016llx %zu %s\n", (unsigned long long)rs_hash64(data, len, 0), len,
+                          files[i]);
         free(data);
         free(path);
         free(files[i]);
@@ -501,7 +502,8 @@ static int build_id_note(uint64_t *id)
             const char *desc = name + ((nh->n_namesz + 3u) & ~3u);
             if (desc > end || (size_t)(end - desc) < nh->n_descsz)
                 break;
-            if (nh->n_type == NT_GNU_BUILD_ID && nh->n_namesz == 4 && !memcmp(name, "GNU", 4) && nh->n_descsz) {
+            if (nh->n_type == NT_GNU_BUILD_ID && nh->n_namesz == 4 && !memcmp(name, "GNU", 4) &&
+                nh->n_descsz) {
                 *id = rs_hash64(desc, nh->n_descsz, 0);
                 return RS_OK;
             }

@@ -25,8 +25,8 @@ static const char *const known_backends[] = {"gl", "vk", "gl-spirv", "null"};
 typedef struct parse_ctx {
     mx_matrix *m;
     const char *path;
-    int sec_kind;   /* 0 [matrix], 1 [variant], 2 [scene], 3 [compare] */
-    int idx;        /* the current variant/scene/compare */
+    int sec_kind;                 /* 0 [matrix], 1 [variant], 2 [scene], 3 [compare] */
+    int idx;                      /* the current variant/scene/compare */
     char want[RS_PATH_MAX + 400]; /* a message made for one value */
 } parse_ctx;
 

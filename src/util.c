@@ -495,7 +495,8 @@ int rs_stage_sweep(const char *parent, const char *base)
     for (size_t i = 0; i < n; i++) {
         char *path = rs_path_join(parent, names[i]);
         struct stat st;
-        if (lstat(path, &st) == 0 && S_ISDIR(st.st_mode) && stage_is_stale(path) && rs_remove_tree(path) == RS_OK)
+        if (lstat(path, &st) == 0 && S_ISDIR(st.st_mode) && stage_is_stale(path) &&
+            rs_remove_tree(path) == RS_OK)
             removed++;
         free(path);
         free(names[i]);
