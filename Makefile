@@ -29,7 +29,7 @@ CFLAGS  := -std=c11 $(OPT) -g $(WARN) $(SAN) -pthread
 LDLIBS  := -lSPIRV -lglslang-default-resource-limits -lglslang -lMachineIndependent \
            -lOSDependent -lGenericCodeGen -lOGLCompiler -lSPIRV-Tools-opt -lSPIRV-Tools \
            -lassimp -lOpenEXRCore-3_1 -lpng16 -lcjson -linih -lxxhash \
-           -lEGL -lOpenGL -lembree3 -ldl -lm -lpthread -lstdc++
+           -lEGL -lOpenGL -ldl -lm -lpthread -lstdc++
 TEST_LDLIBS := -lcmocka
 
 LIB_SRC := $(sort $(wildcard src/*.c gen/*.c runtime/*.c))

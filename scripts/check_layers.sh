@@ -21,7 +21,7 @@ import fnmatch, os, re, sys
 LAYERS = [
     (0, "base",    ["src/util.*", "src/mathx.*", "src/image.*", "src/image_*.c",
                     "src/spirv_check.*", "src/ini_file.*", "src/obj_check.*", "src/cli.h",
-                    "src/paths.*", "src/progress.*", "src/help.*"]),
+                    "src/paths.*", "src/progress.*", "src/help.*", "src/dynlib.*"]),
     (1, "model",   ["src/variant.*", "src/bake.*", "src/scene.*", "src/scene_*.c",
                     "src/frame.*", "src/frame_layout.h", "src/manifest.*"]),
     (2, "gen",     ["gen/*"]),

@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Installs the Debian packages rsmc needs; a quick no-op when all are present.
 # (groff-base: the man page check; bsdutils: script(1), the pty of the
-# progress-line test.)
+# progress-line test; libembree3-3: rsmc truth opens libembree3.so.3 with
+# dlopen, so the runtime package is named, not only the -dev headers.)
 set -euo pipefail
 PKGS="build-essential pkg-config clang libclang-rt-14-dev \
  glslang-dev glslang-tools spirv-tools \
  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri \
  libvulkan-dev vulkan-tools mesa-vulkan-drivers vulkan-validationlayers \
  libassimp-dev libopenexr-dev libpng-dev libstb-dev libcjson-dev \
- libinih-dev libxxhash-dev libcmocka-dev libmeshoptimizer-dev libembree-dev \
+ libinih-dev libxxhash-dev libcmocka-dev libmeshoptimizer-dev libembree-dev libembree3-3 \
  chromium groff-base bsdutils ninja-build"
 missing=""
 for p in $PKGS; do

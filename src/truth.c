@@ -10,18 +10,54 @@
 
 #include <embree3/rtcore.h>
 
+#include "dynlib.h"
 #include "truth.h"
 #include "util.h"
+
+/* Embree is opened on first use (dynlib.h), not linked: most commands never
+ * trace a ray, and loading libembree3 with libtbb costs every process ~7 ms
+ * of start-up (docs/PERF.md §14). The prototypes are the header's. */
+#define EMBREE_FUNCS(X)                                                                                      \
+    X(rtcNewDevice)                                                                                          \
+    X(rtcReleaseDevice)                                                                                      \
+    X(rtcGetDeviceError)                                                                                     \
+    X(rtcNewScene)                                                                                           \
+    X(rtcReleaseScene)                                                                                       \
+    X(rtcSetSceneBuildQuality)                                                                               \
+    X(rtcCommitScene)                                                                                        \
+    X(rtcNewGeometry)                                                                                        \
+    X(rtcReleaseGeometry)                                                                                    \
+    X(rtcSetNewGeometryBuffer)                                                                               \
+    X(rtcCommitGeometry)                                                                                     \
+    X(rtcAttachGeometry)                                                                                     \
+    X(rtcIntersect1)                                                                                         \
+    X(rtcOccluded1)
+static struct embree_fns {
+#define EMBREE_MEMBER(f) __typeof__(f) *f;
+    EMBREE_FUNCS(EMBREE_MEMBER)
+#undef EMBREE_MEMBER
+} E;
+static const rs_dynsym embree_syms[] = {
+#define EMBREE_SYM(f) RS_DYNSYM(struct embree_fns, f),
+    EMBREE_FUNCS(EMBREE_SYM)
+#undef EMBREE_SYM
+};
+RS_DYNLIB_LOADER(embree_load, "libembree3.so.3", "libembree3-3", "rsmc truth and tune", embree_syms, &E)
+
+int rs_truth_init(void)
+{
+    return embree_load();
+}
 
 struct rs_truth_scene {
     const rs_scene *s;
     RTCDevice dev;
     RTCScene scn;
-    uint32_t *tri;  /* 3 vertex indices per BVH triangle (the drawn ones) */
-    int *mat;       /* material slot per BVH triangle */
+    uint32_t *tri; /* 3 vertex indices per BVH triangle (the drawn ones) */
+    int *mat;      /* material slot per BVH triangle */
     uint32_t n_tri;
-    float eps;      /* ray offset: a small fraction of the scene's size */
-    float L[3];     /* towards the light */
+    float eps;  /* ray offset: a small fraction of the scene's size */
+    float L[3]; /* towards the light */
 };
 
 /* ---------------------------------------------------------------- BVH */
@@ -49,28 +85,30 @@ static void gather_triangles(rs_truth_scene *t)
 
 static int commit_geometry(rs_truth_scene *t)
 {
-    RTCGeometry g = rtcNewGeometry(t->dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-    float *vb = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                        t->s->n_verts);
-    uint32_t *ib = rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t),
-                                           t->n_tri);
+    RTCGeometry g = E.rtcNewGeometry(t->dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+    float *vb = E.rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                          t->s->n_verts);
+    uint32_t *ib = E.rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                             3 * sizeof(uint32_t), t->n_tri);
     if (!vb || !ib) {
-        rtcReleaseGeometry(g);
+        E.rtcReleaseGeometry(g);
         return RS_ERR;
     }
     for (uint32_t v = 0; v < t->s->n_verts; v++)
         memcpy(vb + 3 * v, t->s->verts[v].pos, 3 * sizeof(float));
     memcpy(ib, t->tri, sizeof(uint32_t) * 3 * t->n_tri);
-    rtcCommitGeometry(g);
-    rtcAttachGeometry(t->scn, g);
-    rtcReleaseGeometry(g);
-    rtcCommitScene(t->scn);
-    return rtcGetDeviceError(t->dev) == RTC_ERROR_NONE ? RS_OK : RS_ERR;
+    E.rtcCommitGeometry(g);
+    E.rtcAttachGeometry(t->scn, g);
+    E.rtcReleaseGeometry(g);
+    E.rtcCommitScene(t->scn);
+    return E.rtcGetDeviceError(t->dev) == RTC_ERROR_NONE ? RS_OK : RS_ERR;
 }
 
 int rs_truth_build(const rs_scene *s, rs_truth_scene **out)
 {
     *out = NULL;
+    if (embree_load() != RS_OK)
+        return RS_ERR;
     rs_truth_scene *t = rs_calloc(1, sizeof(*t));
     t->s = s;
     for (int c = 0; c < 3; c++)
@@ -78,17 +116,17 @@ int rs_truth_build(const rs_scene *s, rs_truth_scene **out)
     t->eps = 1e-4f * (s->radius > 0 ? s->radius : 1.0f);
     gather_triangles(t);
     /* two build threads: the machines this runs on are shared */
-    t->dev = rtcNewDevice("threads=2");
+    t->dev = E.rtcNewDevice("threads=2");
     if (!t->dev) {
-        rs_error("%s: Embree: cannot create a device (error %d)", s->path, (int)rtcGetDeviceError(NULL));
+        rs_error("%s: Embree: cannot create a device (error %d)", s->path, (int)E.rtcGetDeviceError(NULL));
         rs_truth_free(t);
         return RS_ERR;
     }
-    t->scn = rtcNewScene(t->dev);
-    rtcSetSceneBuildQuality(t->scn, RTC_BUILD_QUALITY_HIGH);
+    t->scn = E.rtcNewScene(t->dev);
+    E.rtcSetSceneBuildQuality(t->scn, RTC_BUILD_QUALITY_HIGH);
     if (t->n_tri == 0 || commit_geometry(t) != RS_OK) {
         rs_error("%s: Embree: cannot build the BVH of %u triangles (error %d)", s->path, t->n_tri,
-                 (int)rtcGetDeviceError(t->dev));
+                 (int)E.rtcGetDeviceError(t->dev));
         rs_truth_free(t);
         return RS_ERR;
     }
@@ -101,9 +139,9 @@ void rs_truth_free(rs_truth_scene *t)
     if (!t)
         return;
     if (t->scn)
-        rtcReleaseScene(t->scn);
+        E.rtcReleaseScene(t->scn);
     if (t->dev)
-        rtcReleaseDevice(t->dev);
+        E.rtcReleaseDevice(t->dev);
     free(t->tri);
     free(t->mat);
     free(t);
@@ -139,7 +177,7 @@ static int intersect(const rs_truth_scene *t, struct RTCRayHit *rh)
 {
     struct RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    rtcIntersect1(t->scn, &ctx, rh);
+    E.rtcIntersect1(t->scn, &ctx, rh);
     return rh->hit.geomID != RTC_INVALID_GEOMETRY_ID;
 }
 
@@ -160,7 +198,7 @@ static int sees_light(const rs_truth_scene *t, const float p[3], const float ng[
     ray_init(&rh, o, t->L, 0.0f);
     struct RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    rtcOccluded1(t->scn, &ctx, &rh.ray);
+    E.rtcOccluded1(t->scn, &ctx, &rh.ray);
     return rh.ray.tfar >= 0.0f; /* Embree sets tfar = -inf on a hit */
 }
 

@@ -24,8 +24,15 @@ typedef struct rs_truth_opts {
     int no_visibility; /* every light-lit surface along a ray, not the first hit */
 } rs_truth_opts;
 
+/* Opens Embree (libembree3.so.3, loaded on first use rather than linked:
+ * dynlib.h); every function below that traces needs it and calls this
+ * itself, so calling it is only a way to fail early. RS_ERR (one line
+ * naming the library and its Debian package) when it is missing. */
+int rs_truth_init(void);
+
 /* Builds the BVH of S's drawn triangles (the scene keeps owning S, which
- * must outlive the result). RS_ERR (printed) when Embree fails. */
+ * must outlive the result). RS_ERR (printed) when Embree is missing or
+ * fails. */
 int rs_truth_build(const rs_scene *s, rs_truth_scene **out);
 void rs_truth_free(rs_truth_scene *t);
 

@@ -280,6 +280,8 @@ static int truth_of_gbuf(const char *run, const rs_scene *sc, const gbuf *g, con
 int rs_truth_of_run(const char *run, const rs_truth_opts *o, rs_truth_image *img)
 {
     memset(img, 0, sizeof(*img));
+    if (rs_truth_init() != RS_OK)
+        return RS_ERR;
     char *scene = run_scene(run);
     if (!scene)
         return RS_ERR;
@@ -632,7 +634,7 @@ static void print_score(const char *what, const rs_truth_score *s)
 int truth_main(int argc, char **argv)
 {
     truth_args a;
-    if (parse_args(argc, argv, &a) != RS_OK)
+    if (parse_args(argc, argv, &a) != RS_OK || rs_truth_init() != RS_OK)
         return RS_EXIT_BAD_INPUT;
     truth_result r;
     int rc = compute(&a, &r);

@@ -461,6 +461,8 @@ int tune_main(int argc, char **argv)
     tune_args a;
     if (rs_tune_parse_args(argc, argv, &a) != RS_OK)
         return RS_EXIT_BAD_INPUT;
+    if (rs_truth_init() != RS_OK) /* before minutes of sweeping, not after */
+        return RS_EXIT_BAD_INPUT;
     rs_stage st = {0};
     if (rs_stage_begin(&st, a.out) != RS_OK)
         return RS_EXIT_BAD_INPUT;

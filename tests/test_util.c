@@ -21,8 +21,6 @@ enum { N_THREADS = 8, N_CALLS = 200 };
 /* long enough that a line torn by another thread's write shows */
 #define WARN_TEXT "a warning text long enough to be torn by another thread"
 
-static char g_dir[256];
-
 static void test_result_names(void **state)
 {
     (void)state;
@@ -103,7 +101,7 @@ static int count_lines(const char *s)
 static void test_error_from_threads(void **state)
 {
     (void)state;
-    capture_begin_in(g_dir);
+    capture_begin_own();
     run_threads(error_worker);
     char *err = capture_end();
     assert_int_equal(rs_error_count(), N_THREADS * N_CALLS);
@@ -117,7 +115,7 @@ static void test_error_from_threads(void **state)
 static void test_warn_from_threads(void **state)
 {
     (void)state;
-    capture_begin_in(g_dir);
+    capture_begin_own();
     run_threads(warn_worker);
     char *err = capture_end();
     assert_int_equal(count_lines(err), N_THREADS * N_CALLS);
@@ -132,19 +130,6 @@ static void test_warn_from_threads(void **state)
     free(err);
 }
 
-static int setup(void **state)
-{
-    (void)state;
-    snprintf(g_dir, sizeof g_dir, "/tmp/rsmc-test-util-XXXXXX");
-    return mkdtemp(g_dir) ? 0 : -1;
-}
-
-static int teardown(void **state)
-{
-    (void)state;
-    return rs_remove_tree(g_dir) == RS_OK ? 0 : -1;
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -152,5 +137,5 @@ int main(void)
         cmocka_unit_test(test_parse_long),        cmocka_unit_test(test_error_from_threads),
         cmocka_unit_test(test_warn_from_threads),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, capture_setup, capture_teardown);
 }

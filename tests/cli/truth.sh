@@ -44,6 +44,22 @@ check_err "truth of a scene that moved" 'the scene moved since the run' "$RSMC" 
 check_err "truth of a missing run" 'nothere: run folder not found' "$RSMC" truth "$T/nothere"
 check "no output left by failures" test ! -e "$T/bad"
 
+# Embree is opened on first use (src/dynlib.h), not linked: gen never maps
+# it, and a libembree3.so.3 without its functions (an empty one found first
+# on LD_LIBRARY_PATH) is one line naming it and its package, exit 2
+check "rsmc does not link libembree3 or libtbb" bash -c "! readelf -d '$RSMC' | grep -E 'NEEDED.*(embree|tbb)'"
+mkdir -p "$T/fake-embree"
+if ${CC:-cc} -shared -fPIC -x c /dev/null -o "$T/fake-embree/libembree3.so.3" 2>"$T/cc.err"; then
+    check_err "truth with an Embree lacking rtcNewDevice" \
+        '^rsmc: libembree3\.so\.3: no function rtcNewDevice \(needed by rsmc truth and tune; install the Debian package libembree3-3' \
+        env LD_LIBRARY_PATH="$T/fake-embree" "$RSMC" truth "$T/run" -o "$T/bad"
+    check_err "tune with that Embree fails before sweeping" 'libembree3\.so\.3: no function rtcNewDevice' \
+        env LD_LIBRARY_PATH="$T/fake-embree" "$RSMC" tune "$SCENE" --quick --size 32 --rounds 1 -o "$T/bad"
+    check "no output left by a missing Embree" test ! -e "$T/bad"
+else
+    skip "truth with an Embree lacking rtcNewDevice" "cannot build a shared library: $(head -c 200 "$T/cc.err")"
+fi
+
 # tune: a 4-variant sweep at 32 x 32, one round; its best.ini generates and runs
 check_exit "tune --quick exits 0" 0 "$RSMC" tune "$SCENE" --quick --size 32 --rounds 1 --spp 16 -o "$T/tune"
 check "tune writes tune.json, tune.md, pareto.svg, best.ini" test -s "$T/tune/tune.json" -a -s "$T/tune/tune.md" -a -s "$T/tune/pareto.svg" -a -s "$T/tune/best.ini"
