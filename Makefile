@@ -100,10 +100,10 @@ tsan:
 	@bash scripts/deps.sh
 	$(MAKE) BUILD=build-tsan CC=gcc OPT=-O1 SAN="-fsanitize=thread" tsan-run
 
-tsan-run: $(BUILD)/rsmc $(BUILD)/tests/test_util
+tsan-run: $(BUILD)/rsmc $(BUILD)/tests/test_util $(BUILD)/tests/test_dynlib
 	@BUILD=$(BUILD) \
 	 TSAN_OPTIONS=halt_on_error=1:exitcode=66:second_deadlock_stack=1:suppressions=$(CURDIR)/tests/tsan.supp \
-	 bash tests/run_tests.sh test_util cli_sweep_threads
+	 bash tests/run_tests.sh test_util test_dynlib cli_sweep_threads
 
 demo: all
 	@bash scripts/demo.sh $(BUILD)
