@@ -33,10 +33,9 @@ typedef struct rs_dynsym {
     size_t offset;
 } rs_dynsym;
 /* The entry for the member F of table struct TYPE (the symbol F). */
-#define RS_DYNSYM(type, f)                                                                                   \
-    {                                                                                                        \
-#f, offsetof(type, f)                                                                                \
-    }
+/* clang-format off */
+#define RS_DYNSYM(type, f) {#f, offsetof(type, f)}
+/* clang-format on */
 
 typedef struct rs_dynlib {
     const char *soname;  /* what dlopen looks up: "libembree3.so.3" */

@@ -15,7 +15,7 @@
 #include "util.h"
 
 /* Embree is opened on first use (dynlib.h), not linked: most commands never
- * trace a ray, and loading libembree3 with libtbb costs every process ~7 ms
+ * trace a ray, and mapping libembree3 with libtbb cost every process 3-4 ms
  * of start-up (docs/PERF.md §14). The prototypes are the header's. */
 #define EMBREE_FUNCS(X)                                                                                      \
     X(rtcNewDevice)                                                                                          \
