@@ -279,7 +279,8 @@ static int write_overview(const char *dir, const rt_manifest *m, rs_layer *const
 
 typedef struct run_stats {
     rt_device_info info;
-    double *ms; /* frames x passes */
+    double *ms;       /* frames x passes */
+    double *frame_ms; /* per timed frame: wall clock of render(), first command to completion */
     int frames;
     double wall_ms;
 } run_stats;
@@ -353,6 +354,15 @@ static int write_json(const char *dir, const run_args *a, const rt_manifest *m, 
         cJSON_AddItemToArray(passes, pj);
     }
     free(col);
+    /* A frame's wall time: CPU clock from its first command to its completion
+     * (the backend's glFinish / fence wait), as an application times a frame. */
+    double fmean, fmed;
+    cJSON *fw = cJSON_CreateArray();
+    for (int f = 0; f < st->frames; f++)
+        cJSON_AddItemToArray(fw, cJSON_CreateNumber(st->frame_ms[f]));
+    mean_median(st->frame_ms, st->frames, &fmean, &fmed);
+    cJSON_AddItemToObject(j, "frame_wall_ms", fw);
+    cJSON_AddNumberToObject(j, "frame_wall_ms_median", fmed);
     cJSON_AddNumberToObject(j, "wall_ms", st->wall_ms);
     if (a->inputs_from)
         cJSON_AddStringToObject(j, "inputs_from", a->inputs_from);
@@ -385,6 +395,8 @@ static void print_times(const rt_manifest *m, const run_stats *st, int first_pas
         printf("%-10s %10.3f %10.3f\n", m->passes[i].name, mean, median);
     }
     printf("%-10s %10.3f %10.3f\n", "total", tmean, tmed);
+    mean_median(st->frame_ms, st->frames, &tmean, &tmed);
+    printf("%-10s %10.3f %10.3f  (wall clock per frame, to completion)\n", "frame wall", tmean, tmed);
     free(col);
 }
 
@@ -455,7 +467,9 @@ static int render_frames(const run_args *a, const rt_backend *be, rt_device *dev
     rs_progress_begin(&prog, "run", "frames", a->frames > 1 ? a->frames : 0, a->quiet);
     int rc = RS_OK;
     for (int f = 0; f < a->frames && rc == RS_OK; f++) {
+        double t0 = rs_now();
         rc = be->render(dev, fu, first_pass, st->ms + (size_t)f * (size_t)n_passes);
+        st->frame_ms[f] = (rs_now() - t0) * 1000.0;
         rs_progress_step(&prog);
     }
     rs_progress_end(&prog);
@@ -497,6 +511,7 @@ static void run_ctx_free(run_ctx *c)
             rs_layer_free(&c->inputs[i][k]);
     free(c->scene_path);
     free(c->st.ms);
+    free(c->st.frame_ms);
     if (c->have_sc)
         rs_scene_free(&c->sc);
     if (c->have_m)
@@ -630,6 +645,7 @@ static int render_all(run_ctx *c)
     rs_frame_fill(&c->sc, &c->m.params, c->w, c->h, &fu);
     c->st.frames = c->a.frames;
     c->st.ms = rs_calloc((size_t)c->a.frames * (size_t)c->m.n_passes, sizeof(double));
+    c->st.frame_ms = rs_calloc((size_t)c->a.frames, sizeof(double));
     /* With --frames N > 1 one uncounted warm-up frame comes first: the
      * drivers compile shader variants and fault in memory on first use. */
     if (c->a.frames > 1 && c->be->render(c->dev, &fu, c->first_pass, c->st.ms) != RS_OK)

@@ -387,6 +387,12 @@ double frame_ms(const cJSON *run)
     return t;
 }
 
+double wall_ms(const cJSON *run)
+{
+    const cJSON *w = cJSON_GetObjectItem(run, "frame_wall_ms_median");
+    return cJSON_IsNumber(w) ? w->valuedouble : NAN;
+}
+
 /* The pass list of the variant in SHADERS (its manifest), for the columns of
  * every per-pass table. */
 static int load_passes(bench_ctx *b, const char *shaders)
@@ -509,7 +515,7 @@ void md_run_row(bench_ctx *b, const char *label, const cJSON *run)
     rs_buf_printf(&b->md, "| %s |", label);
     for (int i = 0; i < b->n_passes; i++)
         rs_buf_printf(&b->md, " %.2f |", run ? pass_ms(run, b->passes[i]) : NAN);
-    rs_buf_printf(&b->md, " %.2f |\n", run ? frame_ms(run) : NAN);
+    rs_buf_printf(&b->md, " %.2f | %.2f |\n", run ? frame_ms(run) : NAN, run ? wall_ms(run) : NAN);
 }
 
 void md_run_header(bench_ctx *b, const char *first)
@@ -517,8 +523,8 @@ void md_run_header(bench_ctx *b, const char *first)
     rs_buf_printf(&b->md, "| %s |", first);
     for (int i = 0; i < b->n_passes; i++)
         rs_buf_printf(&b->md, " %s |", b->passes[i]);
-    rs_buf_puts(&b->md, " frame |\n|---|");
-    for (int i = 0; i <= b->n_passes; i++)
+    rs_buf_puts(&b->md, " frame | wall |\n|---|");
+    for (int i = 0; i <= b->n_passes + 1; i++)
         rs_buf_puts(&b->md, "---:|");
     rs_buf_puts(&b->md, "\n");
 }
@@ -534,7 +540,7 @@ static void md_note_row(bench_ctx *b, const char *text, const char *at, const ch
         else
             rs_buf_puts(&b->md, " |");
     }
-    rs_buf_puts(&b->md, " |\n");
+    rs_buf_puts(&b->md, " | |\n");
 }
 
 cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend, const char *scene, int size,
@@ -549,6 +555,8 @@ cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend,
     for (int i = 0; i < b->n_passes; i++)
         cJSON_AddNumberToObject(p, b->passes[i], run ? pass_ms(run, b->passes[i]) : -1);
     cJSON_AddNumberToObject(e, "frame_ms", run ? frame_ms(run) : -1);
+    double w = run ? wall_ms(run) : NAN;
+    cJSON_AddNumberToObject(e, "frame_wall_ms", isnan(w) ? -1 : w);
     if (run) {
         const cJSON *tri = cJSON_GetObjectItem(run, "triangles");
         cJSON_AddNumberToObject(e, "triangles", cJSON_GetNumberValue(tri));
@@ -1131,9 +1139,8 @@ static int probe_setup(bench_ctx *b, probe_set *ps)
         const fetch_probe *p = &fetch_probes[i];
         char pass[128] = "";
         ps->sh[i] = p->body ? probe_gen(b, p, tdir) : b->seed;
-        if (!ps->sh[i] ||
-            probe_pass(b, ps->sh[i], p, p->body ? p->body : gather_body, pass, sizeof pass, &ps->bytes[i]) !=
-                RS_OK)
+        if (!ps->sh[i] || probe_pass(b, ps->sh[i], p, p->body ? p->body : gather_body, pass, sizeof pass,
+                                     &ps->bytes[i]) != RS_OK)
             rc = RS_ERR;
         else if (i && strcmp(pass, ps->pass)) {
             rs_error("bench: fetch probe %s rewrote pass %s, the real gather is in %s", p->tag, pass,

@@ -67,6 +67,7 @@ cJSON *run_kept(bench_ctx *b, const char *shaders, const char *backend, const ch
 char *run_dir(const bench_ctx *b, const char *tag);
 double pass_ms(const cJSON *run, const char *pass); /* gpu_ms_median of PASS, NAN if none */
 double frame_ms(const cJSON *run);                  /* the sum over the passes */
+double wall_ms(const cJSON *run);                   /* frame_wall_ms_median, NAN if none */
 double median(double *v, int n);                    /* sorts V */
 /* Index of the run (of N, NULLs skipped) with the median time of PASS (the
  * whole frame for NULL); -1 if none. */

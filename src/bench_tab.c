@@ -189,10 +189,12 @@ static void drop_variant_entries(const char *cache)
 }
 
 /* One gen --sweep the way W; wall and CPU seconds into *wall, *cpu. */
-static void sweep_once(bench_ctx *b, int w, const char *const sw[2], const char *cache, double *wall, double *cpu)
+static void sweep_once(bench_ctx *b, int w, const char *const sw[2], const char *cache, double *wall,
+                       double *cpu)
 {
     char *out = rs_sprintf("%s/sweep-%s", b->work, sweep_modes[w]);
-    const char *extra[] = {"--mode", w == SW_BAKED ? "baked" : "spec", "--sweep", sw[0], "--sweep", sw[1], NULL};
+    const char *extra[] = {"--mode", w == SW_BAKED ? "baked" : "spec", "--sweep", sw[0], "--sweep", sw[1],
+                           NULL};
     if (w == SW_SPEC_WARM)
         drop_variant_entries(cache);
     *wall = run_gen(b, out, w == SW_SPEC_WARM ? cache : NULL, extra);
@@ -382,11 +384,12 @@ static void md_preset_header(bench_ctx *b)
     rs_buf_puts(&b->md, "| scene, backend, preset |");
     for (int i = 0; i < b->n_passes; i++)
         rs_buf_printf(&b->md, " %s |", b->passes[i]);
-    rs_buf_printf(&b->md,
-                  " frame | fast/seed (<= %.2f) | PSNR indirect, covered (>= %.0f dB) | PSNR color, covered "
-                  "(>= %.0f dB) | 8-bit pixels > %d (<= %.1f %%) | re-gathered |\n|---|",
-                  GOAL_FAST_RATIO, GOAL_PSNR_IND, GOAL_PSNR_COLOR, SHARE8_THRESH, GOAL_SHARE8 * 100);
-    for (int i = 0; i < b->n_passes + 6; i++)
+    rs_buf_printf(
+        &b->md,
+        " frame | wall | fast/seed (<= %.2f) | PSNR indirect, covered (>= %.0f dB) | PSNR color, covered "
+        "(>= %.0f dB) | 8-bit pixels > %d (<= %.1f %%) | re-gathered |\n|---|",
+        GOAL_FAST_RATIO, GOAL_PSNR_IND, GOAL_PSNR_COLOR, SHARE8_THRESH, GOAL_SHARE8 * 100);
+    for (int i = 0; i < b->n_passes + 7; i++)
         rs_buf_puts(&b->md, "---:|");
     rs_buf_puts(&b->md, "\n");
 }
@@ -516,7 +519,8 @@ static int need_lit(bench_ctx *b, const char *section)
 {
     if (b->lit[0])
         return 1;
-    rs_error("bench: %s: no pass of the manifest writes both 'color' and 'indirect' (the lit image)", section);
+    rs_error("bench: %s: no pass of the manifest writes both 'color' and 'indirect' (the lit image)",
+             section);
     b->failed = 1;
     return 0;
 }
@@ -543,8 +547,8 @@ void bench_presets(bench_ctx *b)
                   "Covered = the pixels where the seed's %s.indirect a = 1 (PSNR peak: the seed's max rgb "
                   "there); 8-bit = the PNG previews %s.color.png; re-gathered = mean of the fast run's "
                   "%s.regather. Scenes left out: %s.\n\n",
-                  rsm, size, size, TAB_FRAMES, rounds, b->lit, b->lit,
-                  b->lit, b->quick ? "all but cornell (--quick)" : skipped);
+                  rsm, size, size, TAB_FRAMES, rounds, b->lit, b->lit, b->lit,
+                  b->quick ? "all but cornell (--quick)" : skipped);
     md_preset_header(b);
     cJSON *arr = cJSON_AddArrayToObject(j, "rows");
     const int frames = b->frames;
@@ -581,6 +585,12 @@ static cJSON *median_of_runs(const bench_ctx *b, cJSON *const *runs, int n)
         cJSON_AddNumberToObject(p, "gpu_ms_median", m ? median(v, m) : NAN);
         cJSON_AddItemToArray(ps, p);
     }
+    double w[AB_MAX_ROUNDS];
+    int m = 0;
+    for (int k = 0; k < n; k++)
+        if (runs[k])
+            w[m++] = wall_ms(runs[k]);
+    cJSON_AddNumberToObject(out, "frame_wall_ms_median", m ? median(w, m) : NAN);
     if (n && runs[0])
         cJSON_AddItemToObject(out, "triangles",
                               cJSON_Duplicate(cJSON_GetObjectItem(runs[0], "triangles"), 1));

@@ -45,7 +45,7 @@ static const rs_help_opt run_opts[] = {
      "required"},
     {"-W W", "image width in pixels", "the scene's width"},
     {"-H H", "image height in pixels", "the scene's height"},
-    {"--frames N", "render one warm-up and N timed frames (1..100000) and print GPU times per pass", "1"},
+    {"--frames N", "render one warm-up and N timed frames (1..100000) and print GPU times per pass and the wall time per frame", "1"},
     {"--validate", "vk: Khronos validation layer; any message fails the run", "off"},
     {"--inputs-from RUN", "take the scene passes' outputs from RUN, render the rest", "none"},
     {"--glsl 450|410", "gl only: load the GLSL 4.10 sources of gen --glsl 410", "450"},

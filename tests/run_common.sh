@@ -39,7 +39,7 @@ run_common_outputs() {
     if [ -z "$missing" ]; then ok "run $be writes the SPEC run folder"; else notok "run $be writes the SPEC run folder (missing:$missing)"; fi
     local keys
     keys=$(grep -oE '^	"[a-z_]+"' "$out/run.json" | tr -d '\t"' | tr '\n' ' ')
-    local want="backend api vendor renderer version driver_name driver_info variant_key generator_version mode shaders scene width height rsm_size frames triangles vertices materials textures attachment_bytes warmup_frames passes wall_ms inputs_from glsl_version "
+    local want="backend api vendor renderer version driver_name driver_info variant_key generator_version mode shaders scene width height rsm_size frames triangles vertices materials textures attachment_bytes warmup_frames passes frame_wall_ms frame_wall_ms_median wall_ms inputs_from glsl_version "
     if [ "$keys" = "$want" ]; then ok "run $be: run.json keys in order"; else notok "run $be: run.json keys in order (got: $keys)"; fi
     if grep -q '"width":	64' "$out/run.json" && grep -q '"height":	48' "$out/run.json" && grep -q "\"backend\":	\"$be\"" "$out/run.json"; then
         ok "run $be: run.json size and backend"; else notok "run $be: run.json size and backend"; fi
@@ -62,6 +62,19 @@ run_common_frames() {
     n=$(tr -d ' \t\n' <"$T/frames-$be/run.json" | grep -oE '"gpu_ms_frames":\[[0-9.e+-]+,[0-9.e+-]+,[0-9.e+-]+\]' | grep -vcE '[[,]-|[[,]0[],]')
     if [ "$n" -eq "$np" ]; then ok "run $be: gpu_ms_frames has 3 positive times for each of the $np passes"
     else notok "run $be: gpu_ms_frames has 3 positive times for each of the $np passes (got $n)"; fi
+    # the wall clock per timed frame (frame_wall_ms), 3 positive values, the
+    # median one of them and at least the median of the sum of the GPU times' frames
+    python3 - "$T/frames-$be/run.json" <<'PY' >"$T/frames.wall" 2>&1
+import json, sys
+j = json.load(open(sys.argv[1]))
+fw = j["frame_wall_ms"]
+assert len(fw) == 3 and all(v > 0 for v in fw), fw
+assert j["frame_wall_ms_median"] == sorted(fw)[1], (j["frame_wall_ms_median"], fw)
+gpu = [sum(p["gpu_ms_frames"][f] for p in j["passes"]) for f in range(3)]
+assert sorted(fw)[1] >= 0.5 * sorted(gpu)[1], (fw, gpu)
+PY
+    if [ $? -eq 0 ]; then ok "run $be: frame_wall_ms has 3 positive wall times and their median"
+    else notok "run $be: frame_wall_ms has 3 positive wall times and their median ($(head -c 300 "$T/frames.wall"))"; fi
 }
 
 run_common_bad_inputs() {

@@ -410,6 +410,8 @@ static int rc_runs_identical(const char *run_a, const char *run_b, const rt_mani
         cJSON *both[2] = {a, b};
         for (int k = 0; k < 2; k++) {
             cJSON_DeleteItemFromObject(both[k], "wall_ms");
+            cJSON_DeleteItemFromObject(both[k], "frame_wall_ms");
+            cJSON_DeleteItemFromObject(both[k], "frame_wall_ms_median");
             cJSON *p;
             cJSON_ArrayForEach(p, cJSON_GetObjectItem(both[k], "passes"))
             {
