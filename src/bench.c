@@ -1256,9 +1256,9 @@ typedef struct bench_args {
 } bench_args;
 
 /* The --only names of the sections, in bench_section bit order. */
-static const char *const section_names[] = {"gen",    "sweep",   "sizes",     "baked",   "formats",
-                                            "probes", "samples", "triangles", "presets", "modes"};
-_Static_assert(RS_COUNT(section_names) == 10 && (BS_ALL >> 9) == 1, "one name per bench_section bit");
+static const char *const section_names[] = {"gen",     "sweep",     "sizes",   "baked", "formats", "probes",
+                                            "samples", "triangles", "presets", "modes", "hand"};
+_Static_assert(RS_COUNT(section_names) == 11 && (BS_ALL >> 10) == 1, "one name per bench_section bit");
 
 /* --only LIST: comma-separated section names into *bits; an unknown or
  * empty name is one line naming it and the known names. */
@@ -1338,7 +1338,7 @@ static int planned_children(const bench_args *a)
         n += sweeps * SWEEP_VALS * 3; /* gen + gl + vk per value */
     }
     n += s & BS_TRIANGLES ? 2 * 4 : 0;
-    return n + bench_tab_children(a->quick, s);
+    return n + bench_tab_children(a->quick, s) + bench_hand_children(a->quick, s);
 }
 
 /* Own executable, output and scratch folders, the JSON root and the
@@ -1419,6 +1419,7 @@ static int bench_runs(bench_ctx *b)
     free(cornell);
     RUN_SECTION(b, BS_PRESETS, bench_presets(b));
     RUN_SECTION(b, BS_MODES, bench_modes(b));
+    RUN_SECTION(b, BS_HAND, bench_hand(b));
     cJSON_AddNumberToObject(b->root, "peak_rss_kb", (double)b->peak_rss_kb);
     return b->failed ? RS_ERR : RS_OK;
 }

@@ -12,7 +12,7 @@
 #include "progress.h"
 #include "util.h"
 
-enum { BENCH_N_MEASURES = 4, AB_MAX_ROUNDS = 3 };
+enum { BENCH_N_MEASURES = 4, AB_MAX_ROUNDS = 3, TAB_MAX_SCENES = 8 };
 
 /* The sections of the bench, in the order they run (--only names them). */
 typedef enum {
@@ -26,7 +26,8 @@ typedef enum {
     BS_TRIANGLES = 1 << 7, /* cost vs triangles (not --quick) */
     BS_PRESETS = 1 << 8,   /* --preset seed vs fast, with image metrics */
     BS_MODES = 1 << 9,     /* baked vs spec vs dynamic per pass */
-    BS_ALL = (1 << 10) - 1
+    BS_HAND = 1 << 10,     /* baked and fast vs the hand-written baseline, every scene */
+    BS_ALL = (1 << 11) - 1
 } bench_section;
 
 typedef struct bench_ctx {
@@ -83,5 +84,16 @@ void bench_gen_sweep(bench_ctx *b);                   /* BS_SWEEP */
 void bench_presets(bench_ctx *b);                     /* BS_PRESETS */
 void bench_modes(bench_ctx *b);                       /* BS_MODES */
 int bench_tab_children(int quick, unsigned sections); /* the rsmc children of the three */
+const char *mark(int met);                            /* "met" or "NOT met" */
+/* The scenes of the per-scene tables into PATHS (malloc'd, the count
+ * returned): cornell, then but for QUICK the INIs of the scenes folder whose
+ * model is there and small enough; what was left out and why into WHY. */
+int tab_scenes(int quick, char **paths, rs_buf *why);
+void free_scenes(char **paths, int n);
+void scene_label(const char *path, char *buf, size_t cap); /* the INI's name less ".ini" */
+
+/* ---- src/bench_hand.c ---- */
+void bench_hand(bench_ctx *b);                         /* BS_HAND */
+int bench_hand_children(int quick, unsigned sections); /* its rsmc children */
 
 #endif

@@ -35,7 +35,6 @@
 #define GOAL_SWEEP_RATIO 5.0 /* baked/spec sweep time, at least */
 #define SHARE8_THRESH 8      /* an 8-bit channel differing by more than this */
 #define TAB_FRAMES 3         /* --frames of every run of these tables */
-#define TAB_MAX_SCENES 8
 /* A scene INI of the scenes folder takes part when its model file is at most this big: the
  * larger models (bunny-144k 14 MB, conference 27 MB) would take the presets
  * table past ~10 minutes on a loaded 2-core machine. */
@@ -47,7 +46,7 @@
 enum { SW_BAKED, SW_SPEC, SW_SPEC_WARM, N_SW };
 static const char *const sweep_modes[N_SW] = {"baked", "spec", "spec_warm_modules"};
 
-static const char *mark(int met)
+const char *mark(int met)
 {
     return met ? "met" : "NOT met";
 }
@@ -113,7 +112,7 @@ static char **scene_inis(int *n)
  * count returned): cornell; then, but for --quick, each INI of the scenes folder whose
  * model file exists and is at most TAB_MODEL_MAX_BYTES. What was left out
  * and why goes to WHY (when not NULL). */
-static int tab_scenes(int quick, char **paths, rs_buf *why)
+int tab_scenes(int quick, char **paths, rs_buf *why)
 {
     int n = 0, ni = 0;
     paths[n++] = scene_path("cornell-box/cornell.ini");
@@ -144,14 +143,14 @@ static int tab_scenes(int quick, char **paths, rs_buf *why)
 }
 
 /* A scene's short name for the tables: the INI's name without ".ini". */
-static void scene_label(const char *path, char *buf, size_t cap)
+void scene_label(const char *path, char *buf, size_t cap)
 {
     const char *base = rs_basename(path);
     size_t n = strcspn(base, ".");
     snprintf(buf, cap, "%.*s", (int)n, base);
 }
 
-static void free_scenes(char **paths, int n)
+void free_scenes(char **paths, int n)
 {
     for (int i = 0; i < n; i++)
         free(paths[i]);

@@ -80,7 +80,8 @@ static const rs_help_opt bench_opts[] = {
     {"--gen-only", "time the generator only (gen and, but with --quick, sweep)", "off"},
     {"--only LIST",
      "run only these sections, comma-separated: gen, sweep, sizes, baked, formats, probes, samples, triangles, "
-     "presets, modes",
+     "presets, modes, hand (baked and fast vs the hand-written baseline tests/data/hand, or "
+     "$RSMC_HAND_TEMPLATES)",
      "every section"},
     {"-o DIR", "where bench.json and bench.md go", "build/bench"},
     {"--quiet", "no progress line on a terminal", "off"},
@@ -250,6 +251,8 @@ static void print_top(FILE *f)
           "environment:\n"
           "  RSMC_TEMPLATES=DIR       templates folder [default: PREFIX/share/rsmc/templates, or ../templates\n"
           "                           next to the executable, or ./templates]\n"
+          "  RSMC_HAND_TEMPLATES=DIR  bench's hand-written baseline [default: tests/data/hand beside the\n"
+          "                           executable's folder, or ./tests/data/hand]\n"
           "  RSMC_SCENES=DIR          models named $RSMC_SCENES/... in scene INIs [default: ../shared/scenes\n"
           "                           found upwards from the INI's folder]\n"
           "  XDG_CACHE_HOME=DIR       gen's cache is $XDG_CACHE_HOME/rsmc [default: ~/.cache/rsmc]\n"

@@ -70,6 +70,35 @@ assert "## Fetch and maths in the %s pass" % fp["pass"] in md
 for be in ("gl", "vk"):
     assert ("| %s split | maths " % be) in md, be
 PY
+# The hand-written baseline (tests/data/hand, src/bench_hand.c): baked,
+# hand and fast per scene and backend, the ratios to hand, the lit image of
+# hand within rsmc diff's tolerance of baked's (the same work)
+check "bench.json: baked / hand and fast / hand, the lit images agree" python3 - "$T/sh/manifest.json" "$T/b/bench.json" "$T/b/bench.md" <<'PY'
+import json, sys
+passes = [p["name"] for p in json.load(open(sys.argv[1]))["passes"]]
+h = json.load(open(sys.argv[2]))["hand"]
+md = open(sys.argv[3]).read()
+assert (h["size"], h["rsm_size"], h["frames"], h["rounds"]) == (64, 128, 3, 1), h
+assert "blur.size=5" in h["command"] and h["templates"].endswith("tests/data/hand"), h
+assert [(r["scene"], r["backend"]) for r in h["rows"]] == [("cornell", "gl"), ("cornell", "vk")], h["rows"]
+for r in h["rows"]:
+    hp = r["hand"]["pass_ms_median"]
+    assert "indirect" not in hp and set(hp) < set(passes), hp
+    for v in ("baked", "hand", "fast"):
+        e = r[v]
+        assert all(t > 0 for t in e["pass_ms_median"].values()) and e["frame_wall_ms"] > 0, e
+        assert abs(e["frame_ms"] - sum(e["pass_ms_median"].values())) < 1e-6, e
+    for p, q in r["baked_over_hand"].items():
+        assert abs(q - r["baked"]["pass_ms_median"][p] / hp[p]) < 1e-9, (p, q)
+    assert abs(r["baked_over_hand_frame"] - r["baked"]["frame_ms"] / r["hand"]["frame_ms"]) < 1e-9, r
+    assert abs(r["fast_over_hand_wall"] - r["fast"]["frame_wall_ms"] / r["hand"]["frame_wall_ms"]) < 1e-9, r
+    assert r["lit_image_baked_vs_hand"]["within"] is True, r["lit_image_baked_vs_hand"]
+    assert r["goals_met"]["baked_over_hand_frame"] == (r["baked_over_hand_frame"] <= 0.8), r
+    assert r["goals_met"]["fast_over_hand_frame"] == (r["fast_over_hand_frame"] <= 0.33), r
+assert "## Generated vs hand-written at the same taps (issue 20)" in md
+for row in ("| cornell, gl, hand |", "| cornell, vk, baked / hand |", "| cornell, gl, fast / hand |"):
+    assert row in md, row
+PY
 check "bench leaves no work folder" test ! -e "$T/b/work" -a ! -e "$T/b.work"
 
 # The tables of issues 12 and 14 (src/bench_tab.c), in their --quick form:
@@ -155,7 +184,7 @@ for k in ("wall", "cpu"):
     q = s["baked"][k + "_s"] / s["spec_warm_modules"][k + "_s"]
     assert abs(s["baked_over_spec_warm_modules_" + k] - q) < 1e-9 * q, (k, s)
 assert s["baseline_s"] > 0, s  # the generator section ran and timed the baseline
-assert set(j["section_seconds"]) == {"gen", "sweep", "sizes", "baked", "formats", "probes", "presets", "modes"}, j
+assert set(j["section_seconds"]) == {"gen", "sweep", "sizes", "baked", "formats", "probes", "presets", "modes", "hand"}, j
 assert all(v > 0 for v in j["section_seconds"].values()), j["section_seconds"]
 PY
 # --only runs just the sections named (the seed variant is generated either
@@ -181,7 +210,7 @@ assert j["gen_sweep"]["baseline_s"] == -1, j["gen_sweep"]
 assert md.count("\n## ") == 2 and "## --preset seed vs --preset fast" in md and "## gen --sweep" in md, md
 PY
 check_err "bench --only with an unknown name: one line naming it and the known ones" \
-    "bench: --only: unknown section 'bogus' \(known: gen, sweep, sizes, baked, formats, probes, samples, triangles, presets, modes\)" \
+    "bench: --only: unknown section 'bogus' \(known: gen, sweep, sizes, baked, formats, probes, samples, triangles, presets, modes, hand\)" \
     "$RSMC" bench --quick --only presets,bogus -o "$T/bb"
 check "bench --only bogus: no output folder" test ! -e "$T/bb" -a ! -e "$T/bb.work"
 check_err "bench --only with an empty name: one line" "bench: --only: unknown section '' \(known: gen," \
