@@ -935,9 +935,9 @@ static void bench_triangles(bench_ctx *b)
  * template that no longer has it fails the bench (probe_rewrite) rather
  * than time a probe that measures something else. */
 static const char gather_body[] =
-    "        vec3 xi = texelFetch(rsm_position, t, 0).xyz;\n"
-    "        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;\n"
-    "        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;\n"
+    "        vec3 xi = texture(rsm_position, si).xyz;\n"
+    "        vec3 ni = texture(rsm_normal, si).xyz;\n"
+    "        vec3 phi = texture(rsm_flux, si).rgb;\n"
     "        vec3 r = x - xi;\n"
     "        float d2 = max(dot(r, r), dmin2);\n"
     "        sum += RSM_WEIGHTS[i] * phi * max(0.0, dot(ni, r)) * max(0.0, dot(n, "
@@ -956,16 +956,16 @@ static const fetch_probe fetch_probes[] = {
     {"real", "as the templates have it: position + normal + flux, shading maths", NULL},
     {"fetch_only", "the same three fetches, maths removed",
      "        " PROBE_MARK "fetch_only\n"
-     "        vec3 xi = texelFetch(rsm_position, t, 0).xyz;\n"
-     "        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;\n"
-     "        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;\n"
+     "        vec3 xi = texture(rsm_position, si).xyz;\n"
+     "        vec3 ni = texture(rsm_normal, si).xyz;\n"
+     "        vec3 phi = texture(rsm_flux, si).rgb;\n"
      "        sum += xi + ni + phi;\n"},
     {"flux_only", "flux only (one fetch)",
      "        " PROBE_MARK "flux_only\n"
-     "        sum += texelFetch(rsm_flux, t, 0).rgb;\n"},
+     "        sum += texture(rsm_flux, si).rgb;\n"},
     {"no_fetch", "no RSM fetch (loop, addresses, shadow and G-buffer fetches remain)",
      "        " PROBE_MARK "no_fetch\n"
-     "        sum += vec3(t.xyy);\n"},
+     "        sum += vec3(si.xyy);\n"},
 };
 enum { N_PROBES = (int)RS_COUNT(fetch_probes) };
 
@@ -1056,19 +1056,22 @@ static char *probe_gen(bench_ctx *b, const fetch_probe *p, const char *tdir)
 }
 
 /* The bytes of one texel of every input of pass P that BODY fetches
- * (texelFetch(SAMPLER, ...), SAMPLER an input of P), summed. */
+ * (texture(SAMPLER, ...) or texelFetch(SAMPLER, ...), SAMPLER an input of
+ * P), summed. */
 static double probe_fetch_bytes(const rt_manifest *m, const rt_pass_desc *p, const char *body)
 {
+    static const char *const calls[] = {"texture(", "texelFetch("};
     double sum = 0;
-    for (const char *q = strstr(body, "texelFetch("); q; q = strstr(q + 1, "texelFetch(")) {
-        const char *name = q + strlen("texelFetch("), *end = strchr(name, ',');
-        for (int i = 0; end && i < p->n_inputs; i++) {
-            const rt_input_desc *in = &p->inputs[i];
-            if (strlen(in->sampler) == (size_t)(end - name) &&
-                !strncmp(in->sampler, name, (size_t)(end - name)))
-                sum += rt_format_bytes(m->passes[in->pass].outputs[in->attachment].format);
+    for (size_t c = 0; c < RS_COUNT(calls); c++)
+        for (const char *q = strstr(body, calls[c]); q; q = strstr(q + 1, calls[c])) {
+            const char *name = q + strlen(calls[c]), *end = strchr(name, ',');
+            for (int i = 0; end && i < p->n_inputs; i++) {
+                const rt_input_desc *in = &p->inputs[i];
+                if (strlen(in->sampler) == (size_t)(end - name) &&
+                    !strncmp(in->sampler, name, (size_t)(end - name)))
+                    sum += rt_format_bytes(m->passes[in->pass].outputs[in->attachment].format);
+            }
         }
-    }
     return sum;
 }
 

@@ -1,6 +1,7 @@
 #version 450 core
 // blur.frag - B x B box filter of the ao, offsets -floor(B/2) .. ceil(B/2)-1,
-// clamped to the image; rows (y) outer, columns (x) inner. With ssao.scale < 1
+// clamped to the image (the sampler's clamp to edge: each tap is a texture()
+// at its texel's centre); rows (y) outer, columns (x) inner. With ssao.scale < 1
 // the ao input is ceil(w / SSAO_DIV) x ceil(h / SSAO_DIV): the taps lie in its
 // texel space around px / SSAO_DIV (integer division), clamped to it.
 #include "common.glsl"
@@ -26,8 +27,7 @@ void main()
     float sum = 0.0;
     for (int y = 0; y < BLUR_SIZE; ++y) {
         for (int x = 0; x < BLUR_SIZE; ++x) {
-            ivec2 p = clamp(c + ivec2(x + lo, y + lo), ivec2(0), size - 1);
-            sum += texelFetch(ssao_ao, p, 0).r;
+            sum += texture(ssao_ao, (vec2(c + ivec2(x + lo, y + lo)) + 0.5) / vec2(size)).r;
         }
     }
     out_ao = sum / float(BLUR_SIZE * BLUR_SIZE);

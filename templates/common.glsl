@@ -24,7 +24,14 @@ vec3 material_albedo(vec2 uv)
 }
 #endif
 
-// Texel of a computed uv position: nearest, clamped to the image.
+// Lookups at a computed uv position use texture(): the runtime binds every
+// pass input with a nearest, clamp-to-edge sampler (SPEC s.1), so the texel
+// read is floor(uv * size) clamped to the image, texel_of's, and on
+// llvmpipe / lavapipe texture() is the faster path (texelFetch pays a bounds
+// test per lane; docs/PERF.md s.14). A pass's own pixel stays a texelFetch.
+//
+// Texel of a computed uv position: nearest, clamped to the image (where the
+// integer texel itself is needed: the packed RSM's position).
 ivec2 texel_of(vec2 uv, ivec2 size)
 {
     return clamp(ivec2(floor(uv * vec2(size))), ivec2(0), size - 1);

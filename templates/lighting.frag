@@ -87,7 +87,7 @@ float shadow_lookup(vec2 uv, float zr_biased)
 {
     if (!uv_inside(uv))
         return 1.0;
-    float d = texelFetch(rsm_depth, texel_of(uv, ivec2(frame.screen.z)), 0).r;
+    float d = texture(rsm_depth, uv).r;
     return zr_biased <= d ? 1.0 : 0.0;
 }
 #endif
@@ -126,7 +126,7 @@ float shadow(vec3 lp, vec3 n, vec3 L)
             vec2 uv = lp.xy + rb * BLOCKER_POINTS[i];
             if (!uv_inside(uv))
                 continue;
-            float d = texelFetch(rsm_depth, texel_of(uv, ivec2(frame.screen.z)), 0).r;
+            float d = texture(rsm_depth, uv).r;
             if (d < zrb) {
                 zsum += d;
                 blockers += 1;

@@ -14,13 +14,13 @@ vec3 rsm_oct_decode(vec2 e)
     return normalize(n);
 }
 
-// RSM texel T from its one rsm.packed fetch (rsm.frag writes it): world
-// position XI (from the texel centre and the light depth: TW =
-// frame.rsm_texel_to_world), normal NI, flux PHI (EL = E_L / 4095). The
-// caller reads TW and EL once, before its loop.
-void rsm_unpack(ivec2 t, mat4 tw, vec3 el, out vec3 xi, out vec3 ni, out vec3 phi)
+// RSM texel T (the one uv SI falls in) from its one rsm.packed fetch
+// (rsm.frag writes it): world position XI (from the texel centre and the
+// light depth: TW = frame.rsm_texel_to_world), normal NI, flux PHI (EL =
+// E_L / 4095). The caller reads TW and EL once, before its loop.
+void rsm_unpack(vec2 si, ivec2 t, mat4 tw, vec3 el, out vec3 xi, out vec3 ni, out vec3 phi)
 {
-    vec4 pk = texelFetch(rsm_packed, t, 0);
+    vec4 pk = texture(rsm_packed, si);
     xi = (tw * vec4(vec2(t), pk.x, 1.0)).xyz;
     uint nb = uint(pk.y), ab = uint(pk.z);
     ni = rsm_oct_decode(vec2(uvec2(nb & 4095u, nb >> 12)) * (2.0 / 4095.0) - 1.0);
@@ -34,9 +34,9 @@ vec3 rsm_gather(vec2 s, vec3 x, vec3 n)
     float R = frame.rsm_params.x;
     float dmin = RSM_MIN_DISTANCE * R;
     float dmin2 = dmin * dmin;
-    ivec2 size = ivec2(frame.screen.z);
     vec3 sum = vec3(0.0);
 #if RSM_PACKED
+    ivec2 size = ivec2(frame.screen.z);
     mat4 tw = frame.rsm_texel_to_world;
     vec3 el = frame.light_color.rgb * (1.0 / 4095.0);
 #endif
@@ -44,17 +44,16 @@ vec3 rsm_gather(vec2 s, vec3 x, vec3 n)
         vec2 si = s + RSM_RADIUS * RSM_POINTS[i];
         if (!uv_inside(si))
             continue;
-        ivec2 t = texel_of(si, size);
 #if RSM_PACKED
         vec3 xi, ni, phi;
-        rsm_unpack(t, tw, el, xi, ni, phi);
+        rsm_unpack(si, texel_of(si, size), tw, el, xi, ni, phi);
         vec3 r = x - xi;
         float d2 = max(dot(r, r), dmin2);
         sum += RSM_WEIGHTS[i] * phi * max(0.0, dot(ni, r)) * max(0.0, dot(n, -r)) / (d2 * d2);
 #else
-        vec3 xi = texelFetch(rsm_position, t, 0).xyz;
-        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;
-        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;
+        vec3 xi = texture(rsm_position, si).xyz;
+        vec3 ni = texture(rsm_normal, si).xyz;
+        vec3 phi = texture(rsm_flux, si).rgb;
         vec3 r = x - xi;
         float d2 = max(dot(r, r), dmin2);
         sum += RSM_WEIGHTS[i] * phi * max(0.0, dot(ni, r)) * max(0.0, dot(n, -r)) / (d2 * d2);

@@ -31,7 +31,6 @@ void main()
     }
 #if SSAO_ENABLED
     if (SSAO_ON) {
-        ivec2 size = frame.screen.xy;
         vec3 P = (frame.view * vec4(texelFetch(g_position, px, 0).xyz, 1.0)).xyz;
         vec3 n = normalize(mat3(frame.view) * texelFetch(g_normal, px, 0).xyz);
         int m = SSAO_NOISE_SIZE;
@@ -46,10 +45,9 @@ void main()
             vec2 uv = (c.xy / c.w) * 0.5 + 0.5;
             if (!uv_inside(uv))
                 continue;
-            ivec2 q_px = texel_of(uv, size);
-            if (texelFetch(g_depth, q_px, 0).r == 1.0)
+            if (texture(g_depth, uv).r == 1.0)
                 continue;
-            float q = (frame.view * vec4(texelFetch(g_position, q_px, 0).xyz, 1.0)).z;
+            float q = (frame.view * vec4(texture(g_position, uv).xyz, 1.0)).z;
             if (q >= s.z + SSAO_BIAS)
                 occlusion += smoothstep(0.0, 1.0, SSAO_RADIUS / abs(P.z - q));
         }
