@@ -279,8 +279,9 @@ static int write_overview(const char *dir, const rt_manifest *m, rs_layer *const
 
 typedef struct run_stats {
     rt_device_info info;
-    double *ms;       /* frames x passes */
-    double *frame_ms; /* per timed frame: wall clock of render(), first command to completion */
+    double *ms;           /* frames x passes */
+    double *frame_ms;     /* per timed frame: wall clock of render(), first command to completion */
+    double *frame_cpu_ms; /* per timed frame: CPU time of the process (every driver thread) */
     int frames;
     double wall_ms;
 } run_stats;
@@ -363,6 +364,15 @@ static int write_json(const char *dir, const run_args *a, const rt_manifest *m, 
     mean_median(st->frame_ms, st->frames, &fmean, &fmed);
     cJSON_AddItemToObject(j, "frame_wall_ms", fw);
     cJSON_AddNumberToObject(j, "frame_wall_ms_median", fmed);
+    /* The process's CPU time per frame: on a software rasterizer (llvmpipe,
+     * lavapipe) the frame's work, which other jobs on the machine do not
+     * stretch as they stretch the wall clock. */
+    cJSON *fc = cJSON_CreateArray();
+    for (int f = 0; f < st->frames; f++)
+        cJSON_AddItemToArray(fc, cJSON_CreateNumber(st->frame_cpu_ms[f]));
+    mean_median(st->frame_cpu_ms, st->frames, &fmean, &fmed);
+    cJSON_AddItemToObject(j, "frame_cpu_ms", fc);
+    cJSON_AddNumberToObject(j, "frame_cpu_ms_median", fmed);
     cJSON_AddNumberToObject(j, "wall_ms", st->wall_ms);
     if (a->inputs_from)
         cJSON_AddStringToObject(j, "inputs_from", a->inputs_from);
@@ -458,6 +468,14 @@ static void keep_freed_heap(void)
 #endif
 }
 
+/* CPU seconds the process has used, all its threads. */
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
 /* The N timed frames, with a progress line on a terminal (run.json and
  * stdout are the same either way). */
 static int render_frames(const run_args *a, const rt_backend *be, rt_device *dev, const rs_frame_ubo *fu,
@@ -467,9 +485,10 @@ static int render_frames(const run_args *a, const rt_backend *be, rt_device *dev
     rs_progress_begin(&prog, "run", "frames", a->frames > 1 ? a->frames : 0, a->quiet);
     int rc = RS_OK;
     for (int f = 0; f < a->frames && rc == RS_OK; f++) {
-        double t0 = rs_now();
+        double t0 = rs_now(), c0 = cpu_now();
         rc = be->render(dev, fu, first_pass, st->ms + (size_t)f * (size_t)n_passes);
         st->frame_ms[f] = (rs_now() - t0) * 1000.0;
+        st->frame_cpu_ms[f] = (cpu_now() - c0) * 1000.0;
         rs_progress_step(&prog);
     }
     rs_progress_end(&prog);
@@ -512,6 +531,7 @@ static void run_ctx_free(run_ctx *c)
     free(c->scene_path);
     free(c->st.ms);
     free(c->st.frame_ms);
+    free(c->st.frame_cpu_ms);
     if (c->have_sc)
         rs_scene_free(&c->sc);
     if (c->have_m)
@@ -646,6 +666,7 @@ static int render_all(run_ctx *c)
     c->st.frames = c->a.frames;
     c->st.ms = rs_calloc((size_t)c->a.frames * (size_t)c->m.n_passes, sizeof(double));
     c->st.frame_ms = rs_calloc((size_t)c->a.frames, sizeof(double));
+    c->st.frame_cpu_ms = rs_calloc((size_t)c->a.frames, sizeof(double));
     /* With --frames N > 1 one uncounted warm-up frame comes first: the
      * drivers compile shader variants and fault in memory on first use. */
     if (c->a.frames > 1 && c->be->render(c->dev, &fu, c->first_pass, c->st.ms) != RS_OK)

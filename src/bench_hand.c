@@ -80,10 +80,10 @@ static double median_finite(const double *v, int n)
 }
 
 /* One variant's medians over the rounds: per pass of b->passes (NAN where
- * its graph has no such pass), their sum and the wall per frame. */
+ * its graph has no such pass), their sum, the wall and the CPU time per frame. */
 typedef struct hand_med {
     double pass[RT_MAX_PASSES];
-    double frame, wall;
+    double frame, wall, cpu;
 } hand_med;
 
 static void hand_medians(const bench_ctx *b, cJSON *const *runs, int rounds, hand_med *hm)
@@ -99,6 +99,11 @@ static void hand_medians(const bench_ctx *b, cJSON *const *runs, int rounds, han
     for (int k = 0; k < rounds; k++)
         v[k] = runs[k] ? wall_ms(runs[k]) : NAN;
     hm->wall = median_finite(v, rounds);
+    for (int k = 0; k < rounds; k++) {
+        const cJSON *c = runs[k] ? cJSON_GetObjectItem(runs[k], "frame_cpu_ms_median") : NULL;
+        v[k] = cJSON_IsNumber(c) ? c->valuedouble : NAN;
+    }
+    hm->cpu = median_finite(v, rounds);
 }
 
 /* One cell: X with DIGITS decimals, or a dash for none (a pass the graph lacks). */
@@ -117,6 +122,7 @@ static void md_med_row(bench_ctx *b, const char *label, const hand_med *hm)
         md_cell(b, hm->pass[i], 2);
     md_cell(b, hm->frame, 2);
     md_cell(b, hm->wall, 2);
+    md_cell(b, hm->cpu, 2);
     rs_buf_puts(&b->md, "\n");
 }
 
@@ -156,6 +162,7 @@ static cJSON *med_json(const bench_ctx *b, const hand_med *hm)
             cJSON_AddNumberToObject(p, b->passes[i], hm->pass[i]);
     cJSON_AddNumberToObject(e, "frame_ms", hm->frame);
     cJSON_AddNumberToObject(e, "frame_wall_ms", hm->wall);
+    cJSON_AddNumberToObject(e, "frame_cpu_ms", hm->cpu);
     return e;
 }
 
@@ -184,17 +191,21 @@ static void hand_report(bench_ctx *b, const char *label, const char *be, const h
     }
     double rf = hm[HV_BAKED].frame / h->frame, rw = hm[HV_BAKED].wall / h->wall;
     double ff = hm[HV_FAST].frame / h->frame, fw = hm[HV_FAST].wall / h->wall;
-    rs_buf_printf(&b->md, " %.3f (%s) | %.3f (%s) |\n", rf, mark(rf <= GOAL_BAKED_HAND), rw,
-                  mark(rw <= GOAL_BAKED_HAND));
+    double rc = hm[HV_BAKED].cpu / h->cpu, fc = hm[HV_FAST].cpu / h->cpu;
+    rs_buf_printf(&b->md, " %.3f (%s) | %.3f (%s) | %.3f |\n", rf, mark(rf <= GOAL_BAKED_HAND), rw,
+                  mark(rw <= GOAL_BAKED_HAND), rc);
     rs_buf_printf(&b->md, "| %s, %s, fast / hand |", label, be);
     for (int i = 0; i < b->n_passes; i++)
         md_cell(b, hm[HV_FAST].pass[i] / h->pass[i], 3);
-    rs_buf_printf(&b->md, " %.3f (%s) | %.3f (%s) |\n", ff, mark(ff <= fast_goal), fw, mark(fw <= fast_goal));
+    rs_buf_printf(&b->md, " %.3f (%s) | %.3f (%s) | %.3f |\n", ff, mark(ff <= fast_goal), fw,
+                  mark(fw <= fast_goal), fc);
     cJSON_AddItemToObject(e, "baked_over_hand", ratios);
     cJSON_AddNumberToObject(e, "baked_over_hand_frame", rf);
     cJSON_AddNumberToObject(e, "baked_over_hand_wall", rw);
     cJSON_AddNumberToObject(e, "fast_over_hand_frame", ff);
     cJSON_AddNumberToObject(e, "fast_over_hand_wall", fw);
+    cJSON_AddNumberToObject(e, "baked_over_hand_cpu", rc);
+    cJSON_AddNumberToObject(e, "fast_over_hand_cpu", fc);
     cJSON_AddStringToObject(e, "passes_slower_than_hand", slower.data ? slower.data : "");
     cJSON *im = cJSON_AddObjectToObject(e, "lit_image_baked_vs_hand");
     cJSON_AddNumberToObject(im, "max_abs", img->max_abs);
@@ -306,13 +317,21 @@ void bench_hand(bench_ctx *b)
         &b->md,
         "`%s`; %d round(s) with the three variants alternating; per pass the median over the rounds, "
         "frame = their sum (GPU time), wall = the median of run.json's frame_wall_ms_median (the "
-        "wall clock per frame, to completion). baked = the generated seed preset at the source "
+        "wall clock per frame, to completion), cpu = the median of frame_cpu_ms_median (the process's CPU "
+        "time per frame: on llvmpipe / lavapipe the frame's work, which other jobs on the machine do not "
+        "stretch). baked = the generated seed preset at the source "
         "app's taps; hand = the hand-written baseline (%s) at the same taps; fast = --preset fast at "
         "the same taps. Goals: baked / hand <= %.2f (frame and wall) with no pass slower than "
         "hand's; fast / hand <= %.2f on Cornell and Sponza, <= %.2f elsewhere. Scenes left out: "
         "%s.\n\n",
         cmd, rounds, dir, GOAL_BAKED_HAND, GOAL_FAST_HAND_MAIN, GOAL_FAST_HAND, skipped);
-    md_run_header(b, "scene, backend, variant");
+    rs_buf_puts(&b->md, "| scene, backend, variant |");
+    for (int i = 0; i < b->n_passes; i++)
+        rs_buf_printf(&b->md, " %s |", b->passes[i]);
+    rs_buf_puts(&b->md, " frame | wall | cpu |\n|---|");
+    for (int i = 0; i < b->n_passes + 3; i++)
+        rs_buf_puts(&b->md, "---:|");
+    rs_buf_puts(&b->md, "\n");
     cJSON *arr = cJSON_AddArrayToObject(j, "rows");
     const int frames = b->frames;
     b->frames = HAND_FRAMES;

@@ -39,7 +39,7 @@ run_common_outputs() {
     if [ -z "$missing" ]; then ok "run $be writes the SPEC run folder"; else notok "run $be writes the SPEC run folder (missing:$missing)"; fi
     local keys
     keys=$(grep -oE '^	"[a-z_]+"' "$out/run.json" | tr -d '\t"' | tr '\n' ' ')
-    local want="backend api vendor renderer version driver_name driver_info variant_key generator_version mode shaders scene width height rsm_size frames triangles vertices materials textures attachment_bytes warmup_frames passes frame_wall_ms frame_wall_ms_median wall_ms inputs_from glsl_version "
+    local want="backend api vendor renderer version driver_name driver_info variant_key generator_version mode shaders scene width height rsm_size frames triangles vertices materials textures attachment_bytes warmup_frames passes frame_wall_ms frame_wall_ms_median frame_cpu_ms frame_cpu_ms_median wall_ms inputs_from glsl_version "
     if [ "$keys" = "$want" ]; then ok "run $be: run.json keys in order"; else notok "run $be: run.json keys in order (got: $keys)"; fi
     if grep -q '"width":	64' "$out/run.json" && grep -q '"height":	48' "$out/run.json" && grep -q "\"backend\":	\"$be\"" "$out/run.json"; then
         ok "run $be: run.json size and backend"; else notok "run $be: run.json size and backend"; fi
@@ -72,9 +72,11 @@ assert len(fw) == 3 and all(v > 0 for v in fw), fw
 assert j["frame_wall_ms_median"] == sorted(fw)[1], (j["frame_wall_ms_median"], fw)
 gpu = [sum(p["gpu_ms_frames"][f] for p in j["passes"]) for f in range(3)]
 assert sorted(fw)[1] >= 0.5 * sorted(gpu)[1], (fw, gpu)
+fc = j["frame_cpu_ms"]
+assert len(fc) == 3 and all(v > 0 for v in fc) and j["frame_cpu_ms_median"] == sorted(fc)[1], fc
 PY
-    if [ $? -eq 0 ]; then ok "run $be: frame_wall_ms has 3 positive wall times and their median"
-    else notok "run $be: frame_wall_ms has 3 positive wall times and their median ($(head -c 300 "$T/frames.wall"))"; fi
+    if [ $? -eq 0 ]; then ok "run $be: frame_wall_ms and frame_cpu_ms have 3 positive times and their median"
+    else notok "run $be: frame_wall_ms and frame_cpu_ms have 3 positive times and their median ($(head -c 300 "$T/frames.wall"))"; fi
 }
 
 run_common_bad_inputs() {

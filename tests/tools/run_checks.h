@@ -412,6 +412,8 @@ static int rc_runs_identical(const char *run_a, const char *run_b, const rt_mani
             cJSON_DeleteItemFromObject(both[k], "wall_ms");
             cJSON_DeleteItemFromObject(both[k], "frame_wall_ms");
             cJSON_DeleteItemFromObject(both[k], "frame_wall_ms_median");
+            cJSON_DeleteItemFromObject(both[k], "frame_cpu_ms");
+            cJSON_DeleteItemFromObject(both[k], "frame_cpu_ms_median");
             cJSON *p;
             cJSON_ArrayForEach(p, cJSON_GetObjectItem(both[k], "passes"))
             {
