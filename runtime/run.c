@@ -286,6 +286,19 @@ typedef struct run_stats {
     double wall_ms;
 } run_stats;
 
+/* NAME: the N per-frame values V, and NAME_median their median. */
+static void add_frame_times(cJSON *j, const char *name, const double *v, int n)
+{
+    double mean, med;
+    cJSON *arr = cJSON_AddArrayToObject(j, name);
+    for (int f = 0; f < n; f++)
+        cJSON_AddItemToArray(arr, cJSON_CreateNumber(v[f]));
+    mean_median(v, n, &mean, &med);
+    char key[64];
+    snprintf(key, sizeof key, "%s_median", name);
+    cJSON_AddNumberToObject(j, key, med);
+}
+
 static int write_json(const char *dir, const run_args *a, const rt_manifest *m, const rs_scene *sc, int w,
                       int h, int rsm, const run_stats *st, int first_pass)
 {
@@ -356,23 +369,12 @@ static int write_json(const char *dir, const run_args *a, const rt_manifest *m, 
     }
     free(col);
     /* A frame's wall time: CPU clock from its first command to its completion
-     * (the backend's glFinish / fence wait), as an application times a frame. */
-    double fmean, fmed;
-    cJSON *fw = cJSON_CreateArray();
-    for (int f = 0; f < st->frames; f++)
-        cJSON_AddItemToArray(fw, cJSON_CreateNumber(st->frame_ms[f]));
-    mean_median(st->frame_ms, st->frames, &fmean, &fmed);
-    cJSON_AddItemToObject(j, "frame_wall_ms", fw);
-    cJSON_AddNumberToObject(j, "frame_wall_ms_median", fmed);
-    /* The process's CPU time per frame: on a software rasterizer (llvmpipe,
+     * (the backend's glFinish / fence wait), as an application times a frame.
+     * The process's CPU time per frame: on a software rasterizer (llvmpipe,
      * lavapipe) the frame's work, which other jobs on the machine do not
      * stretch as they stretch the wall clock. */
-    cJSON *fc = cJSON_CreateArray();
-    for (int f = 0; f < st->frames; f++)
-        cJSON_AddItemToArray(fc, cJSON_CreateNumber(st->frame_cpu_ms[f]));
-    mean_median(st->frame_cpu_ms, st->frames, &fmean, &fmed);
-    cJSON_AddItemToObject(j, "frame_cpu_ms", fc);
-    cJSON_AddNumberToObject(j, "frame_cpu_ms_median", fmed);
+    add_frame_times(j, "frame_wall_ms", st->frame_ms, st->frames);
+    add_frame_times(j, "frame_cpu_ms", st->frame_cpu_ms, st->frames);
     cJSON_AddNumberToObject(j, "wall_ms", st->wall_ms);
     if (a->inputs_from)
         cJSON_AddStringToObject(j, "inputs_from", a->inputs_from);

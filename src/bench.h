@@ -91,6 +91,8 @@ const char *mark(int met);                            /* "met" or "NOT met" */
 int tab_scenes(int quick, char **paths, rs_buf *why);
 void free_scenes(char **paths, int n);
 void scene_label(const char *path, char *buf, size_t cap); /* the INI's name less ".ini" */
+/* A table's JSON head: command, size, rsm_size, frames (3), rounds. */
+void tab_json_head(cJSON *j, const char *cmd, int size, int rsm, int rounds);
 
 /* ---- src/bench_hand.c ---- */
 void bench_hand(bench_ctx *b);                         /* BS_HAND */

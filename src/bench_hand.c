@@ -28,7 +28,7 @@
 #define GOAL_BAKED_HAND 0.8      /* seed-tap frame / hand frame, GPU sum and wall, at most */
 #define GOAL_FAST_HAND_MAIN 0.33 /* fast / hand frame on Cornell and Sponza, at most */
 #define GOAL_FAST_HAND 0.4       /* fast / hand frame on every other scene, at most */
-#define HAND_FRAMES 3            /* --frames of every run */
+#define HAND_FRAMES 3            /* --frames of every run (tab_json_head's) */
 #define HAND_BLUR "blur.size=5"  /* the source app's 5 x 5 blur */
 
 enum { HV_BAKED, HV_HAND, HV_FAST, N_HV };
@@ -302,12 +302,8 @@ void bench_hand(bench_ctx *b)
         "rsmc gen --preset seed|fast --set %s --set %s -o X; RSMC_TEMPLATES=%s rsmc gen --preset seed --set "
         "%s --set %s -o HAND; rsmc run --shaders X|HAND --backend gl|vk SCENE -W %d -H %d --frames %d -o RUN",
         set, HAND_BLUR, dir, set, HAND_BLUR, size, size, HAND_FRAMES);
-    cJSON_AddStringToObject(j, "command", cmd);
+    tab_json_head(j, cmd, size, rsm, rounds);
     cJSON_AddStringToObject(j, "templates", dir);
-    cJSON_AddNumberToObject(j, "size", size);
-    cJSON_AddNumberToObject(j, "rsm_size", rsm);
-    cJSON_AddNumberToObject(j, "frames", HAND_FRAMES);
-    cJSON_AddNumberToObject(j, "rounds", rounds);
     cJSON_AddStringToObject(j, "scenes_left_out", skipped);
     cJSON *g = cJSON_AddObjectToObject(j, "goals");
     cJSON_AddNumberToObject(g, "baked_over_hand_max", GOAL_BAKED_HAND);

@@ -485,7 +485,7 @@ static void preset_pair(bench_ctx *b, char *const sh[2], const char *scene, cons
 }
 
 /* The members the presets and modes tables share: the command, sizes, frames, rounds. */
-static void tab_json_head(cJSON *j, const char *cmd, int size, int rsm, int rounds)
+void tab_json_head(cJSON *j, const char *cmd, int size, int rsm, int rounds)
 {
     cJSON_AddStringToObject(j, "command", cmd);
     cJSON_AddNumberToObject(j, "size", size);
