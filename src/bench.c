@@ -387,6 +387,12 @@ double frame_ms(const cJSON *run)
     return t;
 }
 
+double wall_ms(const cJSON *run)
+{
+    const cJSON *w = cJSON_GetObjectItem(run, "frame_wall_ms_median");
+    return cJSON_IsNumber(w) ? w->valuedouble : NAN;
+}
+
 /* The pass list of the variant in SHADERS (its manifest), for the columns of
  * every per-pass table. */
 static int load_passes(bench_ctx *b, const char *shaders)
@@ -509,7 +515,7 @@ void md_run_row(bench_ctx *b, const char *label, const cJSON *run)
     rs_buf_printf(&b->md, "| %s |", label);
     for (int i = 0; i < b->n_passes; i++)
         rs_buf_printf(&b->md, " %.2f |", run ? pass_ms(run, b->passes[i]) : NAN);
-    rs_buf_printf(&b->md, " %.2f |\n", run ? frame_ms(run) : NAN);
+    rs_buf_printf(&b->md, " %.2f | %.2f |\n", run ? frame_ms(run) : NAN, run ? wall_ms(run) : NAN);
 }
 
 void md_run_header(bench_ctx *b, const char *first)
@@ -517,8 +523,8 @@ void md_run_header(bench_ctx *b, const char *first)
     rs_buf_printf(&b->md, "| %s |", first);
     for (int i = 0; i < b->n_passes; i++)
         rs_buf_printf(&b->md, " %s |", b->passes[i]);
-    rs_buf_puts(&b->md, " frame |\n|---|");
-    for (int i = 0; i <= b->n_passes; i++)
+    rs_buf_puts(&b->md, " frame | wall |\n|---|");
+    for (int i = 0; i <= b->n_passes + 1; i++)
         rs_buf_puts(&b->md, "---:|");
     rs_buf_puts(&b->md, "\n");
 }
@@ -534,7 +540,7 @@ static void md_note_row(bench_ctx *b, const char *text, const char *at, const ch
         else
             rs_buf_puts(&b->md, " |");
     }
-    rs_buf_puts(&b->md, " |\n");
+    rs_buf_puts(&b->md, " | |\n");
 }
 
 cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend, const char *scene, int size,
@@ -549,6 +555,8 @@ cJSON *json_run_entry(const bench_ctx *b, const cJSON *run, const char *backend,
     for (int i = 0; i < b->n_passes; i++)
         cJSON_AddNumberToObject(p, b->passes[i], run ? pass_ms(run, b->passes[i]) : -1);
     cJSON_AddNumberToObject(e, "frame_ms", run ? frame_ms(run) : -1);
+    double w = run ? wall_ms(run) : NAN;
+    cJSON_AddNumberToObject(e, "frame_wall_ms", isnan(w) ? -1 : w);
     if (run) {
         const cJSON *tri = cJSON_GetObjectItem(run, "triangles");
         cJSON_AddNumberToObject(e, "triangles", cJSON_GetNumberValue(tri));
@@ -927,9 +935,9 @@ static void bench_triangles(bench_ctx *b)
  * template that no longer has it fails the bench (probe_rewrite) rather
  * than time a probe that measures something else. */
 static const char gather_body[] =
-    "        vec3 xi = texelFetch(rsm_position, t, 0).xyz;\n"
-    "        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;\n"
-    "        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;\n"
+    "        vec3 xi = texture(rsm_position, si).xyz;\n"
+    "        vec3 ni = texture(rsm_normal, si).xyz;\n"
+    "        vec3 phi = texture(rsm_flux, si).rgb;\n"
     "        vec3 r = x - xi;\n"
     "        float d2 = max(dot(r, r), dmin2);\n"
     "        sum += RSM_WEIGHTS[i] * phi * max(0.0, dot(ni, r)) * max(0.0, dot(n, "
@@ -948,16 +956,16 @@ static const fetch_probe fetch_probes[] = {
     {"real", "as the templates have it: position + normal + flux, shading maths", NULL},
     {"fetch_only", "the same three fetches, maths removed",
      "        " PROBE_MARK "fetch_only\n"
-     "        vec3 xi = texelFetch(rsm_position, t, 0).xyz;\n"
-     "        vec3 ni = texelFetch(rsm_normal, t, 0).xyz;\n"
-     "        vec3 phi = texelFetch(rsm_flux, t, 0).rgb;\n"
+     "        vec3 xi = texture(rsm_position, si).xyz;\n"
+     "        vec3 ni = texture(rsm_normal, si).xyz;\n"
+     "        vec3 phi = texture(rsm_flux, si).rgb;\n"
      "        sum += xi + ni + phi;\n"},
     {"flux_only", "flux only (one fetch)",
      "        " PROBE_MARK "flux_only\n"
-     "        sum += texelFetch(rsm_flux, t, 0).rgb;\n"},
+     "        sum += texture(rsm_flux, si).rgb;\n"},
     {"no_fetch", "no RSM fetch (loop, addresses, shadow and G-buffer fetches remain)",
      "        " PROBE_MARK "no_fetch\n"
-     "        sum += vec3(t.xyy);\n"},
+     "        sum += vec3(si.xyy);\n"},
 };
 enum { N_PROBES = (int)RS_COUNT(fetch_probes) };
 
@@ -1048,19 +1056,22 @@ static char *probe_gen(bench_ctx *b, const fetch_probe *p, const char *tdir)
 }
 
 /* The bytes of one texel of every input of pass P that BODY fetches
- * (texelFetch(SAMPLER, ...), SAMPLER an input of P), summed. */
+ * (texture(SAMPLER, ...) or texelFetch(SAMPLER, ...), SAMPLER an input of
+ * P), summed. */
 static double probe_fetch_bytes(const rt_manifest *m, const rt_pass_desc *p, const char *body)
 {
+    static const char *const calls[] = {"texture(", "texelFetch("};
     double sum = 0;
-    for (const char *q = strstr(body, "texelFetch("); q; q = strstr(q + 1, "texelFetch(")) {
-        const char *name = q + strlen("texelFetch("), *end = strchr(name, ',');
-        for (int i = 0; end && i < p->n_inputs; i++) {
-            const rt_input_desc *in = &p->inputs[i];
-            if (strlen(in->sampler) == (size_t)(end - name) &&
-                !strncmp(in->sampler, name, (size_t)(end - name)))
-                sum += rt_format_bytes(m->passes[in->pass].outputs[in->attachment].format);
+    for (size_t c = 0; c < RS_COUNT(calls); c++)
+        for (const char *q = strstr(body, calls[c]); q; q = strstr(q + 1, calls[c])) {
+            const char *name = q + strlen(calls[c]), *end = strchr(name, ',');
+            for (int i = 0; end && i < p->n_inputs; i++) {
+                const rt_input_desc *in = &p->inputs[i];
+                if (strlen(in->sampler) == (size_t)(end - name) &&
+                    !strncmp(in->sampler, name, (size_t)(end - name)))
+                    sum += rt_format_bytes(m->passes[in->pass].outputs[in->attachment].format);
+            }
         }
-    }
     return sum;
 }
 
@@ -1131,9 +1142,8 @@ static int probe_setup(bench_ctx *b, probe_set *ps)
         const fetch_probe *p = &fetch_probes[i];
         char pass[128] = "";
         ps->sh[i] = p->body ? probe_gen(b, p, tdir) : b->seed;
-        if (!ps->sh[i] ||
-            probe_pass(b, ps->sh[i], p, p->body ? p->body : gather_body, pass, sizeof pass, &ps->bytes[i]) !=
-                RS_OK)
+        if (!ps->sh[i] || probe_pass(b, ps->sh[i], p, p->body ? p->body : gather_body, pass, sizeof pass,
+                                     &ps->bytes[i]) != RS_OK)
             rc = RS_ERR;
         else if (i && strcmp(pass, ps->pass)) {
             rs_error("bench: fetch probe %s rewrote pass %s, the real gather is in %s", p->tag, pass,
@@ -1249,9 +1259,9 @@ typedef struct bench_args {
 } bench_args;
 
 /* The --only names of the sections, in bench_section bit order. */
-static const char *const section_names[] = {"gen",    "sweep",   "sizes",     "baked",   "formats",
-                                            "probes", "samples", "triangles", "presets", "modes"};
-_Static_assert(RS_COUNT(section_names) == 10 && (BS_ALL >> 9) == 1, "one name per bench_section bit");
+static const char *const section_names[] = {"gen",     "sweep",     "sizes",   "baked", "formats", "probes",
+                                            "samples", "triangles", "presets", "modes", "hand"};
+_Static_assert(RS_COUNT(section_names) == 11 && (BS_ALL >> 10) == 1, "one name per bench_section bit");
 
 /* --only LIST: comma-separated section names into *bits; an unknown or
  * empty name is one line naming it and the known names. */
@@ -1331,7 +1341,7 @@ static int planned_children(const bench_args *a)
         n += sweeps * SWEEP_VALS * 3; /* gen + gl + vk per value */
     }
     n += s & BS_TRIANGLES ? 2 * 4 : 0;
-    return n + bench_tab_children(a->quick, s);
+    return n + bench_tab_children(a->quick, s) + bench_hand_children(a->quick, s);
 }
 
 /* Own executable, output and scratch folders, the JSON root and the
@@ -1412,6 +1422,7 @@ static int bench_runs(bench_ctx *b)
     free(cornell);
     RUN_SECTION(b, BS_PRESETS, bench_presets(b));
     RUN_SECTION(b, BS_MODES, bench_modes(b));
+    RUN_SECTION(b, BS_HAND, bench_hand(b));
     cJSON_AddNumberToObject(b->root, "peak_rss_kb", (double)b->peak_rss_kb);
     return b->failed ? RS_ERR : RS_OK;
 }

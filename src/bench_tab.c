@@ -35,7 +35,6 @@
 #define GOAL_SWEEP_RATIO 5.0 /* baked/spec sweep time, at least */
 #define SHARE8_THRESH 8      /* an 8-bit channel differing by more than this */
 #define TAB_FRAMES 3         /* --frames of every run of these tables */
-#define TAB_MAX_SCENES 8
 /* A scene INI of the scenes folder takes part when its model file is at most this big: the
  * larger models (bunny-144k 14 MB, conference 27 MB) would take the presets
  * table past ~10 minutes on a loaded 2-core machine. */
@@ -47,7 +46,7 @@
 enum { SW_BAKED, SW_SPEC, SW_SPEC_WARM, N_SW };
 static const char *const sweep_modes[N_SW] = {"baked", "spec", "spec_warm_modules"};
 
-static const char *mark(int met)
+const char *mark(int met)
 {
     return met ? "met" : "NOT met";
 }
@@ -113,7 +112,7 @@ static char **scene_inis(int *n)
  * count returned): cornell; then, but for --quick, each INI of the scenes folder whose
  * model file exists and is at most TAB_MODEL_MAX_BYTES. What was left out
  * and why goes to WHY (when not NULL). */
-static int tab_scenes(int quick, char **paths, rs_buf *why)
+int tab_scenes(int quick, char **paths, rs_buf *why)
 {
     int n = 0, ni = 0;
     paths[n++] = scene_path("cornell-box/cornell.ini");
@@ -144,14 +143,14 @@ static int tab_scenes(int quick, char **paths, rs_buf *why)
 }
 
 /* A scene's short name for the tables: the INI's name without ".ini". */
-static void scene_label(const char *path, char *buf, size_t cap)
+void scene_label(const char *path, char *buf, size_t cap)
 {
     const char *base = rs_basename(path);
     size_t n = strcspn(base, ".");
     snprintf(buf, cap, "%.*s", (int)n, base);
 }
 
-static void free_scenes(char **paths, int n)
+void free_scenes(char **paths, int n)
 {
     for (int i = 0; i < n; i++)
         free(paths[i]);
@@ -189,10 +188,12 @@ static void drop_variant_entries(const char *cache)
 }
 
 /* One gen --sweep the way W; wall and CPU seconds into *wall, *cpu. */
-static void sweep_once(bench_ctx *b, int w, const char *const sw[2], const char *cache, double *wall, double *cpu)
+static void sweep_once(bench_ctx *b, int w, const char *const sw[2], const char *cache, double *wall,
+                       double *cpu)
 {
     char *out = rs_sprintf("%s/sweep-%s", b->work, sweep_modes[w]);
-    const char *extra[] = {"--mode", w == SW_BAKED ? "baked" : "spec", "--sweep", sw[0], "--sweep", sw[1], NULL};
+    const char *extra[] = {"--mode", w == SW_BAKED ? "baked" : "spec", "--sweep", sw[0], "--sweep", sw[1],
+                           NULL};
     if (w == SW_SPEC_WARM)
         drop_variant_entries(cache);
     *wall = run_gen(b, out, w == SW_SPEC_WARM ? cache : NULL, extra);
@@ -382,11 +383,12 @@ static void md_preset_header(bench_ctx *b)
     rs_buf_puts(&b->md, "| scene, backend, preset |");
     for (int i = 0; i < b->n_passes; i++)
         rs_buf_printf(&b->md, " %s |", b->passes[i]);
-    rs_buf_printf(&b->md,
-                  " frame | fast/seed (<= %.2f) | PSNR indirect, covered (>= %.0f dB) | PSNR color, covered "
-                  "(>= %.0f dB) | 8-bit pixels > %d (<= %.1f %%) | re-gathered |\n|---|",
-                  GOAL_FAST_RATIO, GOAL_PSNR_IND, GOAL_PSNR_COLOR, SHARE8_THRESH, GOAL_SHARE8 * 100);
-    for (int i = 0; i < b->n_passes + 6; i++)
+    rs_buf_printf(
+        &b->md,
+        " frame | wall | fast/seed (<= %.2f) | PSNR indirect, covered (>= %.0f dB) | PSNR color, covered "
+        "(>= %.0f dB) | 8-bit pixels > %d (<= %.1f %%) | re-gathered |\n|---|",
+        GOAL_FAST_RATIO, GOAL_PSNR_IND, GOAL_PSNR_COLOR, SHARE8_THRESH, GOAL_SHARE8 * 100);
+    for (int i = 0; i < b->n_passes + 7; i++)
         rs_buf_puts(&b->md, "---:|");
     rs_buf_puts(&b->md, "\n");
 }
@@ -483,7 +485,7 @@ static void preset_pair(bench_ctx *b, char *const sh[2], const char *scene, cons
 }
 
 /* The members the presets and modes tables share: the command, sizes, frames, rounds. */
-static void tab_json_head(cJSON *j, const char *cmd, int size, int rsm, int rounds)
+void tab_json_head(cJSON *j, const char *cmd, int size, int rsm, int rounds)
 {
     cJSON_AddStringToObject(j, "command", cmd);
     cJSON_AddNumberToObject(j, "size", size);
@@ -516,7 +518,8 @@ static int need_lit(bench_ctx *b, const char *section)
 {
     if (b->lit[0])
         return 1;
-    rs_error("bench: %s: no pass of the manifest writes both 'color' and 'indirect' (the lit image)", section);
+    rs_error("bench: %s: no pass of the manifest writes both 'color' and 'indirect' (the lit image)",
+             section);
     b->failed = 1;
     return 0;
 }
@@ -543,8 +546,8 @@ void bench_presets(bench_ctx *b)
                   "Covered = the pixels where the seed's %s.indirect a = 1 (PSNR peak: the seed's max rgb "
                   "there); 8-bit = the PNG previews %s.color.png; re-gathered = mean of the fast run's "
                   "%s.regather. Scenes left out: %s.\n\n",
-                  rsm, size, size, TAB_FRAMES, rounds, b->lit, b->lit,
-                  b->lit, b->quick ? "all but cornell (--quick)" : skipped);
+                  rsm, size, size, TAB_FRAMES, rounds, b->lit, b->lit, b->lit,
+                  b->quick ? "all but cornell (--quick)" : skipped);
     md_preset_header(b);
     cJSON *arr = cJSON_AddArrayToObject(j, "rows");
     const int frames = b->frames;
@@ -581,6 +584,12 @@ static cJSON *median_of_runs(const bench_ctx *b, cJSON *const *runs, int n)
         cJSON_AddNumberToObject(p, "gpu_ms_median", m ? median(v, m) : NAN);
         cJSON_AddItemToArray(ps, p);
     }
+    double w[AB_MAX_ROUNDS];
+    int m = 0;
+    for (int k = 0; k < n; k++)
+        if (runs[k])
+            w[m++] = wall_ms(runs[k]);
+    cJSON_AddNumberToObject(out, "frame_wall_ms_median", m ? median(w, m) : NAN);
     if (n && runs[0])
         cJSON_AddItemToObject(out, "triangles",
                               cJSON_Duplicate(cJSON_GetObjectItem(runs[0], "triangles"), 1));

@@ -45,7 +45,7 @@ static const rs_help_opt run_opts[] = {
      "required"},
     {"-W W", "image width in pixels", "the scene's width"},
     {"-H H", "image height in pixels", "the scene's height"},
-    {"--frames N", "render one warm-up and N timed frames (1..100000) and print GPU times per pass", "1"},
+    {"--frames N", "render one warm-up and N timed frames (1..100000) and print GPU times per pass and the wall time per frame", "1"},
     {"--validate", "vk: Khronos validation layer; any message fails the run", "off"},
     {"--inputs-from RUN", "take the scene passes' outputs from RUN, render the rest", "none"},
     {"--glsl 450|410", "gl only: load the GLSL 4.10 sources of gen --glsl 410", "450"},
@@ -80,7 +80,8 @@ static const rs_help_opt bench_opts[] = {
     {"--gen-only", "time the generator only (gen and, but with --quick, sweep)", "off"},
     {"--only LIST",
      "run only these sections, comma-separated: gen, sweep, sizes, baked, formats, probes, samples, triangles, "
-     "presets, modes",
+     "presets, modes, hand (baked and fast vs the hand-written baseline tests/data/hand, or "
+     "$RSMC_HAND_TEMPLATES)",
      "every section"},
     {"-o DIR", "where bench.json and bench.md go", "build/bench"},
     {"--quiet", "no progress line on a terminal", "off"},
@@ -250,6 +251,8 @@ static void print_top(FILE *f)
           "environment:\n"
           "  RSMC_TEMPLATES=DIR       templates folder [default: PREFIX/share/rsmc/templates, or ../templates\n"
           "                           next to the executable, or ./templates]\n"
+          "  RSMC_HAND_TEMPLATES=DIR  bench's hand-written baseline [default: tests/data/hand beside the\n"
+          "                           executable's folder, or ./tests/data/hand]\n"
           "  RSMC_SCENES=DIR          models named $RSMC_SCENES/... in scene INIs [default: ../shared/scenes\n"
           "                           found upwards from the INI's folder]\n"
           "  XDG_CACHE_HOME=DIR       gen's cache is $XDG_CACHE_HOME/rsmc [default: ~/.cache/rsmc]\n"
