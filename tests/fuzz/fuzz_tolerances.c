@@ -12,6 +12,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     rs_tol_table t;
     rs_tol_defaults(&t);
     if (rs_tol_load_ini(&t, p) == RS_OK) {
+        fuzz_accept();
         if (t.n_over < 0 || t.n_over > RS_TOL_MAX_OVERRIDES)
             abort();
         for (int i = 0; i < t.n_over; i++) {

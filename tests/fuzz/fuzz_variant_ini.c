@@ -8,6 +8,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     rs_variant v;
     rs_variant_defaults(&v);
     if (rs_variant_load_ini(&v, p) == RS_OK && rs_variant_validate(&v) == RS_OK) {
+        fuzz_accept();
         char *c = rs_variant_canonical(&v);
         free(c);
         cJSON *j = rs_variant_to_json(&v);
