@@ -39,7 +39,8 @@ TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 FUZZ_SRC := $(sort $(wildcard tests/fuzz/fuzz_*.c))
 
-.PHONY: all deps demo install uninstall test asan tsan tsan-run bench fuzz fuzz-run test-asan-run format-check check-layers clean tests
+.PHONY: all deps demo install uninstall test asan tsan tsan-run bench fuzz fuzz-run fuzz-campaign fuzz-seeds \
+        test-asan-run format-check check-layers clean tests
 all: deps $(BUILD)/rsmc
 
 deps:
@@ -138,6 +139,7 @@ uninstall:
 
 # libFuzzer targets (clang, ASan + UBSan): make fuzz FUZZ_SECONDS=N
 FUZZ_SECONDS ?= 30
+FUZZ_RUNS ?=
 FUZZ_BIN := $(FUZZ_SRC:tests/fuzz/%.c=$(BUILD)/fuzz/%)
 fuzz:
 	@bash scripts/deps.sh
@@ -150,7 +152,23 @@ $(BUILD)/fuzz/%: tests/fuzz/%.c $(BUILD)/librsmc.a
 	$(Q)$(CC) $(CPPFLAGS) $(CFLAGS) -fsanitize=fuzzer $< -o $@ $(BUILD)/librsmc.a $(LDLIBS)
 
 fuzz-run: $(FUZZ_BIN)
-	@BUILD=$(BUILD) FUZZ_SECONDS=$(FUZZ_SECONDS) bash scripts/fuzz.sh
+	@BUILD=$(BUILD) FUZZ_SECONDS=$(FUZZ_SECONDS) FUZZ_RUNS=$(FUZZ_RUNS) bash scripts/fuzz.sh
+
+# the campaign (not in CI, not in make test; hours on one core): every target
+# FUZZ_RUNS executions, one at a time, then its corpus merged into
+# tests/fuzz/campaign/TARGET; the table for docs/BAD_INPUT.md goes to
+# build-fuzz/campaign.md. FUZZ_TARGETS="..." runs only those.
+FUZZ_CAMPAIGN_RUNS ?= 1000000
+fuzz-campaign:
+	@bash scripts/deps.sh
+	$(MAKE) BUILD=build-fuzz CC=clang OPT=-O1 FUZZ_RUNS=$(FUZZ_CAMPAIGN_RUNS) \
+	  SAN="-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer" fuzz-run
+
+# the generated seeds (tests/fuzz/corpus/*/gen-*, tests/fuzz/data/manifest/)
+# from this build, templates/, scenes/ (scripts/fuzz_seeds.sh); make test's
+# cli_fuzz_seeds fails until they are regenerated after a generator change
+fuzz-seeds: $(BUILD)/rsmc
+	@RSMC=$(CURDIR)/$(BUILD)/rsmc bash scripts/fuzz_seeds.sh
 
 # the include layers of docs/DESIGN.md; `make test` runs it as tests/cli/layers.sh
 check-layers:

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages rsmc needs; a quick no-op when all are present.
 # (groff-base: the man page check; bsdutils: script(1), the pty of the
-# progress-line test.)
+# progress-line test; xz-utils: the fuzz campaign corpus, tests/fuzz/campaign.)
 set -euo pipefail
 PKGS="build-essential pkg-config clang libclang-rt-14-dev \
  glslang-dev glslang-tools spirv-tools \
@@ -9,7 +9,7 @@ PKGS="build-essential pkg-config clang libclang-rt-14-dev \
  libvulkan-dev vulkan-tools mesa-vulkan-drivers vulkan-validationlayers \
  libassimp-dev libopenexr-dev libpng-dev libstb-dev libcjson-dev \
  libinih-dev libxxhash-dev libcmocka-dev libmeshoptimizer-dev libembree-dev \
- chromium groff-base bsdutils ninja-build"
+ chromium groff-base bsdutils ninja-build xz-utils"
 missing=""
 for p in $PKGS; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
