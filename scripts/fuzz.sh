@@ -17,7 +17,7 @@
 #   FUZZ_TARGETS="fuzz_model fuzz_specialize"  only those targets
 # Exit status 1 when a target crashed (its row says so).
 set -uo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 2
 BUILD=${BUILD:-build-fuzz}
 SECS=${FUZZ_SECONDS:-30}
 RUNS=${FUZZ_RUNS:-}

@@ -9,7 +9,7 @@
 #    fuzz-campaign): each must not crash;
 # and proves that the seed check fails on a seed that no longer loads.
 source "$(dirname "$0")/../lib.sh"
-cd "$ROOT"
+cd "$ROOT" || exit 2
 for bin in "$BUILD"/replay/fuzz_*; do
     t=$(basename "$bin")
     seeds=() others=()

@@ -4,7 +4,7 @@
 # generator version or a changed template, pass table or scene fails here
 # until `make fuzz-seeds` regenerates them.
 source "$(dirname "$0")/../lib.sh"
-cd "$ROOT"
+cd "$ROOT" || exit 2
 # gen_files ROOT : the generated seed files under ROOT, relative, sorted (the
 # targets are those the generator writes into $T/seeds)
 gen_files() {
