@@ -2,7 +2,8 @@
 # Installs the Debian packages rsmc needs; a quick no-op when all are present.
 # (groff-base: the man page check; bsdutils: script(1), the pty of the
 # progress-line test; libembree3-3: rsmc truth opens libembree3.so.3 with
-# dlopen, so the runtime package is named, not only the -dev headers.)
+# dlopen, so the runtime package is named, not only the -dev headers;
+# xz-utils: the fuzz campaign corpus, tests/fuzz/campaign.)
 set -euo pipefail
 PKGS="build-essential pkg-config clang libclang-rt-14-dev \
  glslang-dev glslang-tools spirv-tools \
@@ -10,7 +11,7 @@ PKGS="build-essential pkg-config clang libclang-rt-14-dev \
  libvulkan-dev vulkan-tools mesa-vulkan-drivers vulkan-validationlayers \
  libassimp-dev libopenexr-dev libpng-dev libstb-dev libcjson-dev \
  libinih-dev libxxhash-dev libcmocka-dev libmeshoptimizer-dev libembree-dev libembree3-3 \
- chromium groff-base bsdutils ninja-build"
+ chromium groff-base bsdutils ninja-build xz-utils"
 missing=""
 for p in $PKGS; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
