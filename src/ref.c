@@ -326,9 +326,10 @@ void rs_ref_coarse_indirect(const rs_ref_inputs *in, const rs_frame_ubo *f, cons
     out[3] = 1.0f;
 }
 
-/* lighting.frag's thresholds (its comment says why these) */
-#define UP_NORMAL_MIN 0.9f
-#define UP_PLANE 0.02f
+/* lighting.frag's thresholds (its comment says why these; tighter at
+ * rsm.scale 0.25) */
+#define UP_NORMAL_MIN(div) ((div) == 4 ? 0.985f : 0.9f)
+#define UP_PLANE(div) ((div) == 4 ? 0.005f : 0.02f)
 #define UP_MIN_WEIGHT 0.3f
 
 /* Whether coarse sample (cx, cy) counts for the pixel at X with normal N:
@@ -343,7 +344,8 @@ static int coarse_similar(const rs_ref_inputs *in, const rs_frame_ubo *f, int cx
     normalize3(nq);
     const float *xq = in->g_position + q * 4;
     const float d[3] = {xq[0] - X[0], xq[1] - X[1], xq[2] - X[2]};
-    return dot3(n, nq) >= UP_NORMAL_MIN && fabsf(dot3(n, d)) <= UP_PLANE * f->rsm_params[0];
+    return dot3(n, nq) >= UP_NORMAL_MIN(in->e_div) &&
+           fabsf(dot3(n, d)) <= UP_PLANE(in->e_div) * f->rsm_params[0];
 }
 
 /* Bilinear weights over the 2x2 coarse samples around (x, y), similar ones
@@ -405,7 +407,8 @@ void rs_ref_lighting_pixel(const rs_ref_inputs *in, const rs_frame_ubo *f, const
     static const float zero4[4] = {0, 0, 0, 0};
     const float *em = in->g_emissive ? in->g_emissive + i * 4 : zero4;
     const float ks = em[3];
-    const float ao = in->ao ? in->ao[i] : 1.0f;
+    const int ad = in->ao_div > 1 ? in->ao_div : 1;
+    const float ao = !in->ao ? 1.0f : ad == 1 ? in->ao[i] : in->ao[(long)(y / ad) * in->ao_w + x / ad];
 
     const float *E_L = f->light_color;
     const float L[3] = {-f->light_dir[0], -f->light_dir[1], -f->light_dir[2]};
@@ -476,8 +479,12 @@ static void ssao_px(const ref_ctx *c, int div, int x, int y, float *out)
 
 static void blur_px(const ref_ctx *c, int div, int x, int y, float *out)
 {
-    out[0] = blur_pixel_div(c->in.ssao, c->ao_w, c->ao_h, c->in.g_depth, c->in.w, c->v->blur_size, x, y,
-                            c->ao_div);
+    /* at the screen (div 1): taps around (x, y) / ao_div and the background
+     * test; at ssao's extent (div = ao_div): taps around (x, y), no test
+     * (lighting does not read the ao of its background) */
+    const int d = c->ao_div / div > 1 ? c->ao_div / div : 1;
+    out[0] = blur_pixel_div(c->in.ssao, c->ao_w, c->ao_h, div == 1 ? c->in.g_depth : NULL, c->in.w,
+                            c->v->blur_size, x, y, d);
 }
 
 static void lighting_px(const ref_ctx *c, int div, int x, int y, float *out)
@@ -1093,6 +1100,11 @@ static void ctx_init(const ref_state *s, ref_ctx *c)
             c->in.e_w = s->size_w[sk];
             c->in.e_h = s->size_h[sk];
             c->in.e_div = rt_size_divisor(sk);
+        }
+        if (ref_samplers[k].field == IN_FIELD(ao)) {
+            const rt_size_kind sk = s->m.passes[p].size;
+            c->in.ao_w = s->size_w[sk];
+            c->in.ao_div = rt_size_divisor(sk);
         }
     }
     rs_ref_frame_fill(&s->sc, c->v, c->in.w, c->in.h, &c->f);

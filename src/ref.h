@@ -33,6 +33,9 @@ typedef struct rs_ref_inputs {
     /* ao inputs */
     const float *ssao; /* the ssao pass output (input of blur) */
     const float *ao;   /* the blur pass output (input of lighting) */
+    /* ao is ao_w wide, the screen / ao_div (blur runs at ssao's extent,
+     * docs/PERF.md s.16); ao_div 0 = 1, the screen */
+    int ao_w, ao_div;
     /* the coarse E_ind of the indirect pass (rgba, a = 1 where gathered),
      * e_w x e_h = the screen / e_div; NULL (a manifest without the pass):
      * lighting gathers at every pixel */

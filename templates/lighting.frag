@@ -21,6 +21,7 @@
 @PCSS_POINTS@
 @BLOCKER_POINTS@
 @RSM_DIV@
+@SSAO_DIV@
 @RSM_PACKED@
 
 @INPUTS@
@@ -37,8 +38,11 @@
 // object). Where the similar samples' bilinear weights sum to less than
 // RSM_UP_MIN_WEIGHT the pixel is mostly nearer dissimilar samples (edges,
 // geometry smaller than a coarse texel) and gathers again at full resolution.
-const float RSM_UP_NORMAL_MIN = 0.9;
-const float RSM_UP_PLANE = 0.02;
+// At rsm.scale 0.25 a coarse sample lies up to 4 pixels away, where a curved
+// surface's E_ind has changed more: normals within ~10 degrees and a quarter
+// of the plane distance (docs/PERF.md s.16: the quality floors on nefertiti).
+const float RSM_UP_NORMAL_MIN = RSM_DIV == 4 ? 0.985 : 0.9;
+const float RSM_UP_PLANE = RSM_DIV == 4 ? 0.005 : 0.02;
 const float RSM_UP_MIN_WEIGHT = 0.3;
 
 // rgb = sum of weight * E_ind over the 2x2 coarse samples around pixel px,
@@ -159,7 +163,7 @@ void main()
     vec4 lp = texelFetch(g_lightpos, px, 0);
     vec4 em = texelFetch(g_emissive, px, 0);
     float ks = em.a;
-    float ao = texelFetch(blur_ao, px, 0).r;
+    float ao = texelFetch(blur_ao, px / SSAO_DIV, 0).r; // blur runs at ssao's extent
 
     vec3 E_L = frame.light_color.rgb;
     vec3 L = -frame.light_dir.xyz;
