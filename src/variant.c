@@ -157,13 +157,17 @@ static const char *const preset_seed[] = {
 };
 
 /* The "fast" preset (SPEC §4): the seed preset's sample counts, with the
- * indirect term and SSAO at half resolution (docs/PERF.md, "Indirect light
- * at reduced resolution", has the measured quality and frame time) and the
- * gather reading one packed RSM texel a sample (docs/PERF.md §12). */
+ * indirect term at quarter resolution and SSAO (and so the blur) at half
+ * (docs/PERF.md §11, "Indirect light at reduced resolution", and §16 have
+ * the measured quality and frame time), the gather reading one packed RSM
+ * texel a sample (§12) and PCSS's blocker search on 16 of the 33 points
+ * (§16: the quality floors hold on every bundled scene; 12 holds too, with
+ * less margin). */
 static const char *const preset_fast[] = {
-    "rsm.scale=0.5",
+    "rsm.scale=0.25",
     "ssao.scale=0.5",
     "attachments.rsm=packed",
+    "pcss.blocker_samples=16",
     NULL,
 };
 

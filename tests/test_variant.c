@@ -196,13 +196,15 @@ static void test_preset_seed(void **state)
     assert_string_equal(a, b);
     free(a);
     free(b);
-    /* fast is seed with the indirect term and SSAO at half resolution and
-     * the packed RSM gather */
+    /* fast is seed with the indirect term at quarter and SSAO at half
+     * resolution, the packed RSM gather and 16 PCSS blocker samples */
     assert_int_equal(rs_variant_preset(&v, "fast"), RS_OK);
-    assert_true(v.rsm_scale == 0.5f && v.ssao_scale == 0.5f);
+    assert_true(v.rsm_scale == 0.25f && v.ssao_scale == 0.5f);
     assert_int_equal(v.att_rsm, RS_RSM_PACKED);
+    assert_int_equal(v.pcss_blocker_samples, 16);
     v.rsm_scale = v.ssao_scale = 1.0f;
     v.att_rsm = RS_RSM_SEPARATE;
+    v.pcss_blocker_samples = 33;
     a = rs_variant_canonical(&v);
     b = rs_variant_canonical(&d);
     assert_string_equal(a, b);
