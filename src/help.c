@@ -21,7 +21,7 @@ const char *spvSoftwareVersionString(void);
 
 static const rs_help_opt gen_opts[] = {
     {"VARIANT.ini", "variant parameters, INI with [sections] or dotted keys (SPEC 4)", "none: the defaults"},
-    {"--preset NAME", "apply a named preset after the INI: seed (the source report) or fast (seed at half-resolution indirect and ssao, packed RSM gather)", "none"},
+    {"--preset NAME", "apply a named preset after the INI: seed (the source report) or fast (seed at quarter-resolution indirect, half-resolution ssao and blur, packed RSM gather, 16 PCSS blocker samples)", "none"},
     {"--set KEY=VALUE", "set one parameter after the preset; repeatable (up to 256)", "none"},
     {"--mode baked|dynamic|spec", "bake parameters into the shaders, read them from a buffer, or make them specialization constants (vk, gl-spirv)", "baked"},
     {"--glsl 450|410", "also emit GLSL 4.10 sources (glsl410/) with 410", "450"},
