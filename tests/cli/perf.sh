@@ -29,7 +29,8 @@ for sc in 0.5 0.25; do
         got=$(png_size "$out/png/ssao.ao.png")
         if [ "$got" = "$sw $sh" ]; then ok "$be $sc: ssao.ao is ${sw}x$sh"; else notok "$be $sc: ssao.ao is ${sw}x$sh (got $got)"; fi
         got=$(png_size "$out/png/blur.ao.png")
-        if [ "$got" = "$W $H" ]; then ok "$be $sc: blur.ao is full size"; else notok "$be $sc: blur.ao is full size (got $got)"; fi
+        # the blur runs at ssao's extent (docs/PERF.md s.16); lighting upsamples it
+        if [ "$got" = "$sw $sh" ]; then ok "$be $sc: blur.ao is ssao's ${sw}x$sh"; else notok "$be $sc: blur.ao is ssao's ${sw}x$sh (got $got)"; fi
         got=$(png_size "$out/png/lighting.color.png")
         if [ "$got" = "$W $H" ]; then ok "$be $sc: lighting.color is full size"; else notok "$be $sc: lighting.color is full size (got $got)"; fi
         "$RSMC" ref "$out" >"$T/ref.out" 2>&1
