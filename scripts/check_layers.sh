@@ -20,7 +20,8 @@ import fnmatch, os, re, sys
 # (layer, group, globs); the first matching line wins.
 LAYERS = [
     (0, "base",    ["src/util.*", "src/mathx.*", "src/image.*", "src/image_*.c",
-                    "src/spirv_check.*", "src/ini_file.*", "src/obj_check.*", "src/cli.h",
+                    "src/spirv_check.*", "src/ini_file.*", "src/obj_check.*", "src/ply_check.*",
+                    "src/gltf_check.*", "src/isolate.*", "src/cli.h",
                     "src/paths.*", "src/progress.*", "src/help.*"]),
     (1, "model",   ["src/variant.*", "src/bake.*", "src/scene.*", "src/scene_*.c",
                     "src/frame.*", "src/frame_layout.h", "src/manifest.*"]),

@@ -97,8 +97,31 @@ typedef struct rs_model_opts {
 } rs_model_opts;
 /* Fills verts, indices, draws, mats, texs, bmin/bmax, center/radius,
  * n_degenerate, n_hidden_tris and model_path of S. On error prints one line
- * ("MODEL: reason"), frees what it made and returns RS_ERR. */
+ * ("MODEL: reason") and returns RS_ERR; the caller frees what S holds.
+ * rs_scene_load_model runs the strict pre-checks (OBJ, PLY, glTF) here,
+ * then rs_scene_import. */
 int rs_scene_load_model(rs_scene *s, const rs_model_opts *o);
+/* rs_scene_read_model (the assimp import, our conversion and the texture
+ * decoding: everything that reads the untrusted file with code we cannot
+ * vouch for) in a child process (scene_import.c, src/isolate.h), the
+ * scene's arrays sent back and checked here. A crash, a timeout or running
+ * out of memory in the child is one line "MODEL: cannot load: the importer
+ * crashed (signal 11)" (timed out after N s, ran out of memory). The
+ * child's warnings are printed here, in their order, then its error line.
+ * Environment: RSMC_IMPORT_TIMEOUT_S (default 120), RSMC_IMPORT_MEMORY_MB
+ * (default three quarters of the memory; 0: no limit), RSMC_IMPORT_INPROCESS=1
+ * (no child: for a debugger). */
+int rs_scene_import(rs_scene *s, const rs_model_opts *o);
+/* The same work in this process. */
+int rs_scene_read_model(rs_scene *s, const rs_model_opts *o);
+/* The import child's answer: S's model fields into FD (0, or -1 when a
+ * write fails); and back from LEN bytes in FD into S, every size and index
+ * checked: NULL, or what is wrong (the caller frees what S holds). */
+int rs_scene_write_answer(int fd, const rs_scene *s);
+const char *rs_scene_read_answer(int fd, uint64_t len, rs_scene *s);
+/* ON: the import child stays for the next load (a fuzzer's thousands of
+ * loads a second); off (the default): one child per load. */
+void rs_scene_import_keep_warm(int on);
 /* Textures (scene_texture.c). A failed load warns (rs_warn) and returns
  * RS_ERR leaving T empty. */
 int rs_texture_load_file(rs_texture *t, const char *path);

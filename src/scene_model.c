@@ -1,5 +1,6 @@
 /* scene_model.c — one model file into the scene's flat arrays, via assimp's
- * C API. Post-processing: triangulate, join identical vertices, smooth
+ * C API: rs_scene_load_model runs the pre-checks, rs_scene_read_model (in
+ * the import child, scene_import.c) the rest. Post-processing: triangulate, join identical vertices, smooth
  * normals where the file has none, pre-transform (flattens the node tree into
  * world space; each mesh keeps its name and gets one node of that name),
  * sort by primitive type and validate (out-of-range indices become an error
@@ -7,7 +8,9 @@
  * file: materials in ascending assimp index, meshes in ascending index within
  * a material, so the same file always gives the same bytes. */
 #include "mathx.h"
+#include "gltf_check.h"
 #include "obj_check.h"
+#include "ply_check.h"
 #include "scene.h"
 #include "util.h"
 
@@ -22,187 +25,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
-
-/* ---- binary PLY pre-check --------------------------------------------- */
-/* assimp 5.2 reads past the end of a truncated binary PLY (it crashed on our
- * fixture), so binary PLY bodies are walked here first; ASCII ones are left
- * to assimp plus validation. Returns NULL if fine, else a reason. */
-
-static int ply_type_size(const char *t)
-{
-    static const struct {
-        const char *name;
-        int size;
-    } types[] = {
-        {"char", 1},  {"uchar", 1},   {"int8", 1},   {"uint8", 1},   {"short", 2}, {"ushort", 2},
-        {"int16", 2}, {"uint16", 2},  {"int", 4},    {"uint", 4},    {"int32", 4}, {"uint32", 4},
-        {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8},
-    };
-    for (size_t i = 0; i < RS_COUNT(types); i++)
-        if (strcmp(types[i].name, t) == 0)
-            return types[i].size;
-    return 0;
-}
-
-static uint64_t ply_read_uint(const unsigned char *p, int size, int big)
-{
-    uint64_t v = 0;
-    for (int i = 0; i < size; i++)
-        v |= (uint64_t)p[big ? size - 1 - i : i] << (8 * i);
-    return v;
-}
-
-#define PLY_MAX_PROPS 64
-#define PLY_MAX_ELEMS 16
-typedef struct ply_elem {
-    uint64_t count;
-    int n_props;
-    int size[PLY_MAX_PROPS];       /* scalar size, or list value size */
-    int count_size[PLY_MAX_PROPS]; /* list count size, 0 for scalars */
-} ply_elem;
-
-/* The header is checked strictly for both ASCII and binary files: assimp
- * crashed (tests/fuzz/crashes/fuzz_model-crash-*) on headers it half
- * understood (a NUL byte inside, no end_header line, "property$x list ...",
- * "format binary_little_endianXY"), so only the lines of the PLY format
- * pass: ply, format, comment, obj_info, element, property, end_header. */
-static const char *ply_check(const char *path)
-{
-    size_t len = 0;
-    unsigned char *d = (unsigned char *)rs_read_file_quiet(path, &len);
-    if (!d)
-        return NULL; /* assimp reports the unreadable file */
-    if (len < 3 || strncmp((char *)d, "ply", 3) != 0) {
-        free(d);
-        return NULL; /* not our business: assimp says what is wrong */
-    }
-    /* the end_header line: at a line start, followed by \n or \r\n */
-    size_t hdr_end = 0, body = 0;
-    for (size_t i = 0; i + 10 <= len && !body; i++) {
-        if ((i == 0 || d[i - 1] == '\n') && memcmp(d + i, "end_header", 10) == 0) {
-            size_t k = i + 10;
-            if (k < len && d[k] == '\r')
-                k++;
-            if (k < len && d[k] == '\n') {
-                hdr_end = i;
-                body = k + 1;
-            } else if (k == len) {
-                hdr_end = i;
-                body = len;
-            }
-        }
-    }
-    if (!body) {
-        free(d);
-        return "PLY: no end_header line";
-    }
-    for (size_t i = 0; i < hdr_end; i++) {
-        if ((d[i] < 0x20 && d[i] != '\n' && d[i] != '\r' && d[i] != '\t') || d[i] >= 0x7f) {
-            free(d);
-            return "PLY: control or non-ASCII byte in the header";
-        }
-    }
-    const char *why = NULL;
-    int format = -1; /* 0 ascii, 1 binary little endian, 2 big endian */
-    ply_elem el[PLY_MAX_ELEMS];
-    int n_el = 0, first = 1;
-    d[hdr_end] = '\0';
-    char *save = NULL;
-    for (char *line = strtok_r((char *)d, "\r\n", &save); line && !why;
-         line = strtok_r(NULL, "\r\n", &save)) {
-        char a[64] = "", b[64] = "", c[64] = "", e[64] = "", f[64] = "", g[64] = "";
-        int n = sscanf(line, "%63s %63s %63s %63s %63s %63s", a, b, c, e, f, g);
-        if (first) {
-            first = 0;
-            if (n != 1 || strcmp(a, "ply") != 0)
-                why = "PLY: first line is not 'ply'";
-        } else if (n <= 0 || !strcmp(a, "comment") || !strcmp(a, "obj_info")) {
-            continue;
-        } else if (!strcmp(a, "format")) {
-            if (format >= 0 || n_el > 0 || n != 3 || strcmp(c, "1.0") != 0)
-                why = "PLY: bad format line";
-            else if (!strcmp(b, "ascii"))
-                format = 0;
-            else if (!strcmp(b, "binary_little_endian"))
-                format = 1;
-            else if (!strcmp(b, "binary_big_endian"))
-                format = 2;
-            else
-                why = "PLY: bad format line";
-        } else if (!strcmp(a, "element")) {
-            if (n != 3 || format < 0) {
-                why = "PLY: bad element line";
-                break;
-            }
-            if (n_el == PLY_MAX_ELEMS) {
-                why = "PLY: too many elements";
-                break;
-            }
-            char *ep = NULL;
-            unsigned long long cnt = strtoull(c, &ep, 10);
-            if (c[0] < '0' || c[0] > '9' || *ep != '\0') {
-                why = "PLY: bad element count";
-                break;
-            }
-            el[n_el].count = cnt;
-            el[n_el].n_props = 0;
-            n_el++;
-        } else if (!strcmp(a, "property")) {
-            if (n_el == 0 || el[n_el - 1].n_props == PLY_MAX_PROPS) {
-                why = "PLY: bad property";
-                break;
-            }
-            ply_elem *pe = &el[n_el - 1];
-            if (strcmp(b, "list") == 0) {
-                pe->count_size[pe->n_props] = ply_type_size(c);
-                pe->size[pe->n_props] = ply_type_size(e);
-                if (n != 5 || !pe->count_size[pe->n_props] || !pe->size[pe->n_props])
-                    why = "PLY: bad list property";
-            } else {
-                pe->count_size[pe->n_props] = 0;
-                pe->size[pe->n_props] = ply_type_size(b);
-                if (n != 3 || !pe->size[pe->n_props])
-                    why = "PLY: bad property";
-            }
-            pe->n_props++;
-        } else {
-            why = "PLY: unknown header line";
-        }
-    }
-    if (!why && format < 0)
-        why = "PLY: no format line";
-    int big = format == 2;
-    if (!why && format > 0) {
-        size_t pos = body;
-        for (int i = 0; i < n_el && !why; i++) {
-            for (uint64_t k = 0; k < el[i].count && !why; k++) {
-                for (int j = 0; j < el[i].n_props; j++) {
-                    if (el[i].count_size[j]) {
-                        if (len - pos < (size_t)el[i].count_size[j]) {
-                            why = "binary PLY: truncated";
-                            break;
-                        }
-                        uint64_t cnt = ply_read_uint(d + pos, el[i].count_size[j], big);
-                        pos += el[i].count_size[j];
-                        if (cnt > (len - pos) / (size_t)el[i].size[j]) {
-                            why = "binary PLY: truncated";
-                            break;
-                        }
-                        pos += cnt * el[i].size[j];
-                    } else {
-                        if (len - pos < (size_t)el[i].size[j]) {
-                            why = "binary PLY: truncated";
-                            break;
-                        }
-                        pos += el[i].size[j];
-                    }
-                }
-            }
-        }
-    }
-    free(d);
-    return why;
-}
 
 /* ---- texture file lookup ------------------------------------------------ */
 
@@ -445,20 +267,21 @@ static int faces_have_indices(const struct aiScene *ai, const char *path)
     return 1;
 }
 
+/* assimp's error as our line; its std::bad_alloc (it catches the
+ * exception) in the words the parent uses for a child out of memory */
+static void import_error(const char *path)
+{
+    const char *e = aiGetErrorString();
+    if (strstr(e, "bad_alloc"))
+        rs_error("%s: cannot load: the importer ran out of memory", path);
+    else
+        rs_error("%s: cannot load: %s", path, e);
+}
+
 /* The post-processed assimp scene of PATH (aiReleaseImport), or NULL after
  * one error line. */
 static const struct aiScene *import_model(const char *path)
 {
-    char ext[16];
-    rs_extension(path, ext, sizeof ext);
-    const char *why = strcmp(ext, "ply") == 0 ? ply_check(path) : NULL;
-    if (why) {
-        rs_error("%s: cannot load: %s", path, why);
-        return NULL;
-    }
-    /* assimp takes a cut or malformed OBJ line without a word */
-    if (strcmp(ext, "obj") == 0 && rs_obj_check_file(path) != RS_OK)
-        return NULL;
     unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals |
                      aiProcess_PreTransformVertices | aiProcess_SortByPType | aiProcess_ValidateDataStructure;
     /* Generated normals smooth only across edges under 60 degrees, so the
@@ -470,7 +293,7 @@ static const struct aiScene *import_model(const char *path)
         aiImportFileExWithProperties(path, aiProcess_ValidateDataStructure, NULL, props);
     aiReleasePropertyStore(props);
     if (!ai) {
-        rs_error("%s: cannot load: %s", path, aiGetErrorString());
+        import_error(path);
         return NULL;
     }
     if (!faces_have_indices(ai, path)) {
@@ -479,7 +302,7 @@ static const struct aiScene *import_model(const char *path)
     }
     ai = aiApplyPostProcessing(ai, flags); /* frees the scene when it fails */
     if (!ai) {
-        rs_error("%s: cannot load: %s", path, aiGetErrorString());
+        import_error(path);
         return NULL;
     }
     if (!ai->mRootNode) {
@@ -720,7 +543,7 @@ static int scene_bounds(rs_scene *s, const char *path)
 
 /* Parse (assimp), select (hide), size, emit, then validate (normals and
  * bounds). On error the caller frees what S holds. */
-int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
+int rs_scene_read_model(rs_scene *s, const rs_model_opts *o)
 {
     copy_str(s->model_path, sizeof s->model_path, o->path);
     model_load ml = {0};
@@ -737,4 +560,28 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
 done:
     model_free(&ml);
     return rc;
+}
+
+/* The strict pre-checks of the formats assimp mishandles most (OBJ, PLY,
+ * glTF), here in the calling process (the fuzzer sees them), then the
+ * import itself, isolated (scene_import.c). The format is the extension's,
+ * as assimp picks its reader by extension first; a file whose extension
+ * names no reader goes to the reader whose signature it matches, checked
+ * by nothing but the isolation. */
+int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
+{
+    char ext[16];
+    rs_extension(o->path, ext, sizeof ext);
+    int rc = RS_OK;
+    if (strcmp(ext, "obj") == 0)
+        rc = rs_obj_check_file(o->path);
+    else if (strcmp(ext, "ply") == 0)
+        rc = rs_ply_check_file(o->path);
+    else if (strcmp(ext, "gltf") == 0 || strcmp(ext, "glb") == 0)
+        rc = rs_gltf_check_file(o->path);
+    if (rc != RS_OK) {
+        copy_str(s->model_path, sizeof s->model_path, o->path);
+        return RS_ERR;
+    }
+    return rs_scene_import(s, o);
 }

@@ -125,12 +125,12 @@ bad run_obj_truncated 'truncated\.obj:4: cannot load: f 1 2 3: vertex index 3, o
 bad run_obj_empty 'empty\.obj: cannot load' r slow_unwind run64 --backend gl "$M/empty.obj" -o r
 bad run_ply_binary_truncated 'truncated\.ply: cannot load: binary PLY: truncated' r slow_unwind run64 --backend gl "$M/truncated.ply" -o r
 head -c 120 "$M/tetra_le.ply" >header_cut.ply
-bad run_ply_no_end_header 'header_cut\.ply: cannot load' r slow_unwind run64 --backend gl header_cut.ply -o r
+bad run_ply_no_end_header 'header_cut\.ply: cannot load: PLY header: no end_header line' r slow_unwind run64 --backend gl header_cut.ply -o r
 ply_head='ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n'
 printf "${ply_head}0 0 0\n1 0 zz\n0 1 0\n3 0 1 2\n" >junk_ascii.ply
-bad run_ply_ascii_junk 'junk_ascii\.ply: cannot load' r slow_unwind run64 --backend gl junk_ascii.ply -o r
+bad run_ply_ascii_junk "junk_ascii\\.ply:11: cannot load: PLY: '1 0 zz': vertex 1: property 'z': 'zz' is not a finite number$" r slow_unwind run64 --backend gl junk_ascii.ply -o r
 printf "${ply_head}0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n" >index_ascii.ply
-bad run_ply_ascii_bad_index 'index_ascii\.ply: cannot load' r slow_unwind run64 --backend gl index_ascii.ply -o r
+bad run_ply_ascii_bad_index 'index_ascii\.ply:13: cannot load: PLY: face 0: vertex index 7, want 0\.\.2$' r slow_unwind run64 --backend gl index_ascii.ply -o r
 printf "${ply_head}0 0 0\n1 0 0\n" >trunc_ascii.ply
 bad run_ply_ascii_truncated 'trunc_ascii\.ply: ' r slow_unwind run64 --backend gl trunc_ascii.ply -o r
 head -c 600 "$M/quad.gltf" >cut.gltf
