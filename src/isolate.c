@@ -321,21 +321,23 @@ static double now_s(void)
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-/* Waits for the answer head: 1 got it, 0 EOF (the child is gone), -1
- * timeout. EINTR (libFuzzer's timer, say) just waits on. */
-static int wait_answer(int sock, double timeout_s, ans_head *a)
+/* Waits until END (CLOCK_MONOTONIC seconds; <= 0: no end) for the answer
+ * head: 1 got it, 0 EOF (the child is gone), -1 timeout. EINTR (libFuzzer's
+ * timer, say) just waits on. */
+static int wait_answer(int sock, double end, ans_head *a)
 {
-    double end = now_s() + timeout_s;
     for (;;) {
-        int ms = -1;
-        if (timeout_s > 0) {
+        struct timespec ts, *tp = NULL;
+        if (end > 0) {
             double left = end - now_s();
             if (left <= 0)
                 return -1;
-            ms = (int)(left * 1000.0) + 1;
+            ts.tv_sec = (time_t)left;
+            ts.tv_nsec = (long)((left - (double)ts.tv_sec) * 1e9);
+            tp = &ts;
         }
         struct pollfd p = {.fd = sock, .events = POLLIN};
-        int n = poll(&p, 1, ms);
+        int n = ppoll(&p, 1, tp, NULL);
         if (n < 0 && errno == EINTR)
             continue;
         if (n < 0)
@@ -390,6 +392,8 @@ rs_isolate_status rs_isolate_call(rs_isolate *iso, const void *req, size_t len, 
         out->messages = rs_strdup("");
         return out->status;
     }
+    /* the time runs from here: a fork and the request count */
+    double end = lim->timeout_s > 0 ? now_s() + lim->timeout_s : 0;
     pthread_mutex_lock(&iso->lock);
     if (iso->pid && (!same_limits(&iso->lim, lim) || iso->calls >= WARM_CALLS))
         stop_child(iso);
@@ -416,7 +420,7 @@ rs_isolate_status rs_isolate_call(rs_isolate *iso, const void *req, size_t len, 
     }
     iso->calls++;
     ans_head a;
-    int got = wait_answer(iso->sock, lim->timeout_s, &a);
+    int got = wait_answer(iso->sock, end, &a);
     struct stat st;
     if (got == 1) {
         if (a.magic != ANS_MAGIC || fstat(iso->answer_fd, &st) != 0 || a.len > (uint64_t)st.st_size) {

@@ -24,9 +24,9 @@ typedef struct obj_line {
     int len[MAX_TOKENS];
 } obj_line;
 
-/* Counts of v, vt, vn so far. */
+/* Counts of v, vt, vn, f so far. */
 typedef struct obj_counts {
-    long v, vt, vn;
+    long v, vt, vn, f;
 } obj_counts;
 
 static int is_blank(char c)
@@ -209,6 +209,28 @@ static int check_element(const obj_line *l, long min, const char *kind, const ob
     return RS_OK;
 }
 
+/* The statements of the OBJ format besides those checked one by one
+ * (grouping, smoothing, the free-form geometry assimp skips): they pass
+ * unread. Any other word is not OBJ. */
+static const char *const other_keywords[] = {
+    "o",        "g",          "s",         "mg",    "vp",     "cstype", "deg",   "bmat",
+    "step",     "curv",       "curv2",     "surf",  "parm",   "trim",   "hole",  "scrv",
+    "sp",       "end",        "con",       "lod",   "usemap", "maplib", "bevel", "c_interp",
+    "d_interp", "shadow_obj", "trace_obj", "ctech", "stech",  "call",   "csh",
+};
+
+/* The first byte of [P, END) that no text holds (a C0 control but tab, the
+ * line ends, form feed and vertical tab; DEL), or NULL. */
+static const char *control_byte(const char *p, const char *end)
+{
+    for (; p < end; p++) {
+        unsigned char c = (unsigned char)*p;
+        if ((c < 0x20 && c != '\t' && c != '\n' && c != '\r' && c != '\f' && c != '\v') || c == 0x7f)
+            return p;
+    }
+    return NULL;
+}
+
 /* One statement; counts the vertex data it adds. */
 static int check_statement(const obj_line *l, obj_counts *c)
 {
@@ -226,30 +248,54 @@ static int check_statement(const obj_line *l, obj_counts *c)
         c->vn++;
         return check_numbers(l, 3, 3, "3 numbers (x y z)");
     }
-    if (token_is(l, 0, "f"))
+    if (token_is(l, 0, "f")) {
+        c->f++;
         return check_element(l, 3, "face", c);
+    }
     if (token_is(l, 0, "l"))
         return check_element(l, 2, "line", c);
     if (token_is(l, 0, "p"))
         return check_element(l, 1, "point", c);
-    return RS_OK;
+    if (token_is(l, 0, "usemtl") || token_is(l, 0, "mtllib")) {
+        if (l->n < 2)
+            return fail(l, "no name");
+        return RS_OK;
+    }
+    for (size_t i = 0; i < RS_COUNT(other_keywords); i++)
+        if (token_is(l, 0, other_keywords[i]))
+            return RS_OK;
+    return fail(l, "unknown statement '%.*s'", l->len[0] < TOKEN_MAX ? l->len[0] : TOKEN_MAX, l->tok[0]);
 }
 
-int rs_obj_check_text(const char *name, const char *text, size_t len)
+static int check_text(const char *name, const char *text, size_t len, obj_counts *c)
 {
-    obj_counts c = {0, 0, 0};
     obj_line l = {.name = name};
     const char *p = text, *end = text + len;
+    const char *bad = control_byte(p, end);
+    if (bad) {
+        long line = 1;
+        for (const char *q = text; q < bad; q++)
+            line += *q == '\n';
+        rs_error("%s:%ld: cannot load: control byte 0x%02x (an OBJ file is text)", name, line,
+                 (unsigned char)*bad);
+        return RS_ERR;
+    }
     while (p < end) {
         const char *nl = memchr(p, '\n', (size_t)(end - p));
         const char *le = nl ? nl : end;
         l.line++;
         split(&l, p, le);
-        if (check_statement(&l, &c) != RS_OK)
+        if (check_statement(&l, c) != RS_OK)
             return RS_ERR;
         p = nl ? nl + 1 : end;
     }
     return RS_OK;
+}
+
+int rs_obj_check_text(const char *name, const char *text, size_t len)
+{
+    obj_counts c = {0, 0, 0, 0};
+    return check_text(name, text, len, &c);
 }
 
 int rs_obj_check_file(const char *path)
@@ -258,7 +304,12 @@ int rs_obj_check_file(const char *path)
     char *text = rs_read_file_quiet(path, &len);
     if (!text)
         return RS_OK;
-    int rc = rs_obj_check_text(path, text, len);
+    obj_counts c = {0, 0, 0, 0};
+    int rc = check_text(path, text, len, &c);
     free(text);
+    if (rc == RS_OK && c.f == 0) {
+        rs_error("%s: no triangles (the file has no f statement)", path);
+        rc = RS_ERR;
+    }
     return rc;
 }

@@ -10,8 +10,10 @@
  *   each vertex v, v/vt, v//vn or v/vt/vn: integers, not 0, a positive
  *   index at most the count of its kind so far, a negative (relative) one
  *   at most that count back.
- * Numbers are finite decimal numbers (no nan, no inf). Other statements
- * (o, g, s, mtllib, usemtl, comments, free-form curves) pass unread.
+ * Numbers are finite decimal numbers (no nan, no inf). usemtl and mtllib
+ * name something; the other statements of the format (o, g, s, mg, the
+ * free-form ones, comments) pass unread; any other word is refused, as are
+ * control bytes (an OBJ file is text: a NUL or ESC is a damaged file).
  * CR LF line ends are fine. */
 #ifndef RSMC_OBJ_CHECK_H
 #define RSMC_OBJ_CHECK_H
@@ -24,8 +26,9 @@
  * cut at 80 characters). */
 int rs_obj_check_text(const char *name, const char *text, size_t len);
 
-/* Reads PATH and checks it; an unreadable file is RS_OK (the importer says
- * what is wrong with it). */
+/* Reads PATH and checks it, and that it has a face: "PATH: no triangles
+ * (the file has no f statement)" otherwise. An unreadable file is RS_OK
+ * (the importer says what is wrong with it). */
 int rs_obj_check_file(const char *path);
 
 #endif

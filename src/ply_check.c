@@ -12,7 +12,7 @@
 #include <string.h>
 
 #define MAX_ELEMS 16
-#define MAX_PROPS 64
+#define MAX_PROPS 256 /* in all elements together */
 #define MAX_TOKENS 8
 #define NAME_CAP 64
 
@@ -64,7 +64,7 @@ typedef struct elem {
     char name[NAME_CAP];
     uint64_t count;
     int n_props;
-    prop props[MAX_PROPS];
+    prop *props; /* into ply.props */
 } elem;
 
 typedef enum format { F_NONE, F_ASCII, F_LE, F_BE } format;
@@ -76,6 +76,8 @@ typedef struct ply {
     format fmt;
     elem el[MAX_ELEMS];
     int n_el;
+    prop props[MAX_PROPS];
+    int n_all_props;
     uint64_t n_verts; /* instances of the element "vertex" */
     size_t pos;       /* reading position */
     int line;         /* line number of the line at pos */
@@ -203,13 +205,14 @@ static int header_line(ply *p, int n, char tok[MAX_TOKENS][NAME_CAP], const char
         snprintf(e->name, sizeof e->name, "%s", tok[1]);
         e->count = count;
         e->n_props = 0;
+        e->props = p->props + p->n_all_props;
         return RS_OK;
     }
     if (!strcmp(k, "property")) {
         if (p->n_el == 0)
             return fail(p, p->line, "PLY header: '%s': property before any element", text);
         elem *e = &p->el[p->n_el - 1];
-        if (e->n_props == MAX_PROPS)
+        if (p->n_all_props == MAX_PROPS)
             return fail(p, p->line, "PLY header: '%s': more than %d properties", text, MAX_PROPS);
         prop q = {.t = T_NONE, .count_t = T_NONE};
         const char *name;
@@ -243,6 +246,7 @@ static int header_line(ply *p, int n, char tok[MAX_TOKENS][NAME_CAP], const char
             return fail(p, p->line, "PLY header: '%s': vertex indices of type '%s', want an integer type",
                         text, tok[3]);
         e->props[e->n_props++] = q;
+        p->n_all_props++;
         return RS_OK;
     }
     return fail(p, p->line,
@@ -328,7 +332,10 @@ static int binary_body(ply *p)
     int big = p->fmt == F_BE;
     for (int i = 0; i < p->n_el; i++) {
         const elem *e = &p->el[i];
-        /* the fewest bytes an instance takes: no loop runs past the file */
+        if (e->count == 0)
+            continue;
+        /* the fewest bytes an instance takes (one or more: an element with
+         * instances has a property): no loop runs past the file */
         size_t least = 0;
         for (int j = 0; j < e->n_props; j++)
             least += (size_t)type_size(e->props[j].count_t != T_NONE ? e->props[j].count_t : e->props[j].t);

@@ -479,7 +479,13 @@ static rs_isolate *the_isolate(void)
 static void report(const rs_isolate_reply *r, const char *path, const char *child_error,
                    const rs_isolate_limits *lim)
 {
-    switch (r->status) {
+    rs_isolate_status st = r->status;
+    /* assimp caught its std::bad_alloc (scene_model.c words it so): the
+     * same line as a child that died of it */
+    if (st == RS_ISOLATE_DONE && child_error &&
+        strstr(child_error, ": cannot load: the importer ran out of memory"))
+        st = RS_ISOLATE_NO_MEMORY;
+    switch (st) {
     case RS_ISOLATE_DONE:
         if (child_error)
             rs_error("%s", child_error);

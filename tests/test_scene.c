@@ -129,6 +129,27 @@ static void check_invariants(const rs_scene *s)
     assert_true(s->radius > 0.0f);
 }
 
+/* What the renderers index with: indices, draw ranges, materials and
+ * their textures, mip sizes. */
+static void check_invariants_model(const rs_scene *s)
+{
+    assert_true(s->n_indices > 0 && s->n_indices % 3 == 0);
+    for (uint32_t i = 0; i < s->n_indices; i++)
+        assert_true(s->indices[i] < s->n_verts);
+    for (int d = 0; d < s->n_draws; d++) {
+        assert_true((uint64_t)s->draws[d].first_index + s->draws[d].index_count <= s->n_indices);
+        assert_true(s->draws[d].material >= 0 && s->draws[d].material < s->n_mats);
+    }
+    for (int m = 0; m < s->n_mats; m++)
+        assert_true(s->mats[m].texture >= -1 && s->mats[m].texture < s->n_texs);
+    for (int t = 0; t < s->n_texs; t++) {
+        assert_true(s->texs[t].levels >= 1 && s->texs[t].levels <= 16);
+        for (int l = 0; l < s->texs[t].levels; l++)
+            assert_non_null(s->texs[t].pixels[l]);
+    }
+    assert_true(s->radius > 0.0f && isfinite(s->radius));
+}
+
 /* Möller–Trumbore; t > 1e-4 hit distance along dir, or -1. */
 static float ray_tri(const float o[3], const float dir[3], const float *a, const float *b, const float *c)
 {
@@ -784,7 +805,7 @@ static void test_bad_models(void **state)
     } cases[] = {
         {"no_such_model.obj", "cannot load"},
         {MODELS "/lines.obj", "no triangles"},
-        {MODELS "/empty.obj", "cannot load"},
+        {MODELS "/empty.obj", "no triangles (the file has no f statement)"},
         {MODELS "/truncated.obj", "truncated.obj:4: cannot load: f 1 2 3: vertex index 3, only 2 so far"},
         {MODELS "/truncated.ply", "cannot load: binary PLY: truncated"},
     };
@@ -835,6 +856,231 @@ static void test_rsmc_scenes_env(void **state)
     free(saved);
     free(dir);
     free(ini);
+}
+
+/* ---- the import child (src/scene_import.c) -------------------------------------- */
+
+/* Every model field of A and B byte for byte (and the framing made from
+ * them). */
+static void assert_same_scene(const rs_scene *a, const rs_scene *b)
+{
+    assert_string_equal(a->model_path, b->model_path);
+    assert_int_equal(a->n_verts, b->n_verts);
+    assert_int_equal(a->n_indices, b->n_indices);
+    assert_int_equal(a->n_draws, b->n_draws);
+    assert_int_equal(a->n_mats, b->n_mats);
+    assert_int_equal(a->n_texs, b->n_texs);
+    assert_int_equal(a->n_degenerate, b->n_degenerate);
+    assert_int_equal(a->n_hidden_tris, b->n_hidden_tris);
+    assert_memory_equal(a->verts, b->verts, a->n_verts * sizeof *a->verts);
+    assert_memory_equal(a->indices, b->indices, a->n_indices * sizeof *a->indices);
+    assert_memory_equal(a->draws, b->draws, (size_t)a->n_draws * sizeof *a->draws);
+    assert_memory_equal(a->mats, b->mats, (size_t)a->n_mats * sizeof *a->mats);
+    for (int i = 0; i < a->n_texs; i++) {
+        const rs_texture *x = &a->texs[i], *y = &b->texs[i];
+        assert_string_equal(x->path, y->path);
+        assert_int_equal(x->levels, y->levels);
+        for (int l = 0; l < x->levels; l++) {
+            assert_int_equal(x->w[l], y->w[l]);
+            assert_int_equal(x->h[l], y->h[l]);
+            assert_memory_equal(x->pixels[l], y->pixels[l], (size_t)x->w[l] * x->h[l] * 4);
+        }
+    }
+    float box[16], box2[16];
+    memcpy(box, a->bmin, 12);
+    memcpy(box + 3, a->bmax, 12);
+    memcpy(box + 6, a->center, 12);
+    memcpy(box + 9, a->eye, 12);
+    memcpy(box + 12, a->target, 12);
+    box[15] = a->radius;
+    memcpy(box2, b->bmin, 12);
+    memcpy(box2 + 3, b->bmax, 12);
+    memcpy(box2 + 6, b->center, 12);
+    memcpy(box2 + 9, b->eye, 12);
+    memcpy(box2 + 12, b->target, 12);
+    box2[15] = b->radius;
+    assert_memory_equal(box, box2, sizeof box);
+}
+
+/* A 2 x 2 textured OBJ in the temporary folder (a PPM texture, so stb and
+ * the mip chain run in the child too). */
+static char *textured_obj(void)
+{
+    char *tex = rs_path_join(g_tmp, "checker.ppm");
+    FILE *f = fopen(tex, "wb");
+    assert_non_null(f);
+    fputs("P6\n2 2\n255\n", f);
+    const uint8_t rgb[12] = {255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255};
+    fwrite(rgb, 1, sizeof rgb, f);
+    fclose(f);
+    free(tex);
+    free(tmp_file("checker.mtl", "newmtl checker\nKd 1 1 1\nmap_Kd checker.ppm\n"));
+    return tmp_file("checker.obj", "mtllib checker.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+                                   "usemtl checker\nf 1/1 2/2 3/3\n");
+}
+
+/* The scene through the child is the scene loaded in this process, bit
+ * for bit: OBJ with and without MTL and textures, PLY of both byte orders
+ * and ASCII, glTF with its buffer in a data URI, a file and a .glb, and
+ * Sponza (12 JPEG textures) where the shared scenes are. */
+static void test_import_same_as_in_process(void **state)
+{
+    (void)state;
+    char *obj = textured_obj();
+    char *sponza = shared("dabrovic-sponza/sponza.obj");
+    const char *models[] = {CORNELL_INI,
+                            MODELS "/degenerate.obj",
+                            obj,
+                            MODELS "/tetra_le.ply",
+                            MODELS "/tetra_be.ply",
+                            MODELS "/tetra_ascii.ply",
+                            MODELS "/quad.gltf",
+                            MODELS "/quad_ext.gltf",
+                            MODELS "/quad.glb",
+                            sponza ? "scenes/sponza.ini" : NULL};
+    int textured = 0;
+    for (size_t i = 0; i < RS_COUNT(models) && models[i]; i++) {
+        rs_scene child, here;
+        assert_int_equal(rs_scene_load(models[i], &child), RS_OK);
+        setenv("RSMC_IMPORT_INPROCESS", "1", 1);
+        int rc = rs_scene_load(models[i], &here);
+        unsetenv("RSMC_IMPORT_INPROCESS");
+        assert_int_equal(rc, RS_OK);
+        assert_same_scene(&child, &here);
+        textured += child.n_texs > 0;
+        rs_scene_free(&child);
+        rs_scene_free(&here);
+    }
+    assert_true(textured >= 3);
+    if (!sponza)
+        print_message("# sponza not found under %s: compared the small models only\n", scenes_dir());
+    free(sponza);
+    free(obj);
+}
+
+/* Loads PATH with rs_scene_import alone (no pre-check), wants RS_ERR and
+ * one line holding WANT. */
+static void expect_import_error(const char *path, const char *want)
+{
+    rs_scene s;
+    memset(&s, 0, sizeof s);
+    rs_model_opts o = {.path = path, .scale = 1.0f};
+    capture_begin();
+    int rc = rs_scene_import(&s, &o);
+    char *err = capture_end();
+    if (rc != RS_ERR || count_lines(err) != 1 || !strstr(err, want))
+        print_message("# %s: rc %d, stderr: %s", path, rc, err);
+    assert_int_equal(rc, RS_ERR);
+    assert_int_equal(count_lines(err), 1);
+    assert_int_equal(rs_error_count(), 1);
+    assert_non_null(strstr(err, want));
+    rs_scene_free(&s);
+    free(err);
+}
+
+/* The PLY that crashed assimp (issue 23): the pre-check refuses its header;
+ * past the pre-check, assimp crashes in the child and the load is one
+ * line. Then the same through a warm child, which is replaced. */
+static void test_import_crash(void **state)
+{
+    (void)state;
+    expect_error(MODELS "/assimp-crash.ply", 1, "cannot load: PLY header: first line 'plY', want 'ply'");
+    expect_import_error(MODELS "/assimp-crash.ply",
+                        "assimp-crash.ply: cannot load: the importer crashed (signal 11)");
+    rs_scene_import_keep_warm(1);
+    rs_scene a, b;
+    assert_int_equal(rs_scene_load(MODELS "/tetra_le.ply", &a), RS_OK);
+    expect_import_error(MODELS "/assimp-crash.ply", "the importer crashed (signal 11)");
+    assert_int_equal(rs_scene_load(MODELS "/tetra_le.ply", &b), RS_OK);
+    assert_same_scene(&a, &b);
+    rs_scene_free(&a);
+    rs_scene_free(&b);
+    rs_scene_import_keep_warm(0);
+}
+
+static void with_env(const char *key, const char *value, const char *path, const char *want)
+{
+    setenv(key, value, 1);
+    expect_error(path, 0, want);
+    unsetenv(key);
+}
+
+static void test_import_limits(void **state)
+{
+    (void)state;
+    with_env(
+        "RSMC_IMPORT_TIMEOUT_S", "0.000001", CORNELL_OBJ,
+        "CornellBox-Original.obj: cannot load: the importer timed out after 1e-06 s (RSMC_IMPORT_TIMEOUT_S)");
+    /* 1 MiB: assimp's OBJ reader alone takes a 16 MiB buffer */
+    with_env("RSMC_IMPORT_MEMORY_MB", "1", CORNELL_OBJ,
+             "CornellBox-Original.obj: cannot load: the importer ran out of memory (limit 1 MiB, "
+             "RSMC_IMPORT_MEMORY_MB)");
+    setenv("RSMC_IMPORT_TIMEOUT_S", "abc", 1);
+    expect_error_in(CORNELL_OBJ, "RSMC_IMPORT_TIMEOUT_S", 0, "RSMC_IMPORT_TIMEOUT_S=abc: want seconds in");
+    unsetenv("RSMC_IMPORT_TIMEOUT_S");
+    setenv("RSMC_IMPORT_MEMORY_MB", "-5", 1);
+    expect_error_in(CORNELL_OBJ, "RSMC_IMPORT_MEMORY_MB", 0, "RSMC_IMPORT_MEMORY_MB=-5: want an integer");
+    unsetenv("RSMC_IMPORT_MEMORY_MB");
+    /* 0: no limit */
+    setenv("RSMC_IMPORT_MEMORY_MB", "0", 1);
+    rs_scene s;
+    assert_int_equal(rs_scene_load(CORNELL_OBJ, &s), RS_OK);
+    rs_scene_free(&s);
+    unsetenv("RSMC_IMPORT_MEMORY_MB");
+}
+
+/* The answer the child writes, read back: whole it is the scene; cut at
+ * any byte, or with any byte changed, it is refused with a reason or (a
+ * changed coordinate, say) taken, and never read out of bounds. */
+static void test_import_answer_checked(void **state)
+{
+    (void)state;
+    const char *models[] = {MODELS "/tetra_le.ply", MODELS "/quad_ext.gltf"};
+    for (size_t m = 0; m < RS_COUNT(models); m++) {
+        rs_scene s;
+        memset(&s, 0, sizeof s);
+        rs_model_opts o = {.path = models[m], .scale = 1.0f};
+        assert_int_equal(rs_scene_read_model(&s, &o), RS_OK);
+        char *path = rs_path_join(g_tmp, "answer.bin");
+        int fd = open(path, O_RDWR | O_CREAT | O_TRUNC, 0600);
+        assert_true(fd >= 0);
+        assert_int_equal(rs_scene_write_answer(fd, &s), 0);
+        off_t len = lseek(fd, 0, SEEK_END);
+        unsigned char *bytes = rs_malloc((size_t)len);
+        assert_int_equal(pread(fd, bytes, (size_t)len, 0), len);
+        rs_scene back;
+        memset(&back, 0, sizeof back);
+        assert_null(rs_scene_read_answer(fd, (uint64_t)len, &back));
+        assert_same_scene(&back, &s);
+        rs_scene_free(&back);
+        for (off_t cut = 0; cut < len; cut++) {
+            memset(&back, 0, sizeof back);
+            assert_non_null(rs_scene_read_answer(fd, (uint64_t)cut, &back));
+            rs_scene_free(&back);
+        }
+        int refused = 0, taken = 0;
+        for (off_t at = 0; at < len; at++) {
+            static const unsigned char values[] = {0x00, 0xff, 0x7f, 0x80};
+            for (size_t v = 0; v < RS_COUNT(values); v++) {
+                if (bytes[at] == values[v])
+                    continue;
+                assert_int_equal(pwrite(fd, &values[v], 1, at), 1);
+                memset(&back, 0, sizeof back);
+                const char *why = rs_scene_read_answer(fd, (uint64_t)len, &back);
+                refused += why != NULL;
+                taken += why == NULL;
+                if (!why) /* what was taken is safe to index with */
+                    check_invariants_model(&back);
+                rs_scene_free(&back);
+                assert_int_equal(pwrite(fd, &bytes[at], 1, at), 1);
+            }
+        }
+        assert_true(refused > 0 && taken > 0);
+        close(fd);
+        free(bytes);
+        free(path);
+        rs_scene_free(&s);
+    }
 }
 
 /* ---- shared models ---------------------------------------------------------------- */
@@ -933,14 +1179,29 @@ static int teardown(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_cornell_bare),    cmocka_unit_test(test_cornell_ini),
-        cmocka_unit_test(test_cornell_hide),    cmocka_unit_test(test_bare_framing),
-        cmocka_unit_test(test_light_extents),   cmocka_unit_test(test_up_z_scale),
-        cmocka_unit_test(test_ply_binary),      cmocka_unit_test(test_gltf),
-        cmocka_unit_test(test_degenerate),      cmocka_unit_test(test_deterministic),
-        cmocka_unit_test(test_texture_mips),    cmocka_unit_test(test_texture_case_and_missing),
-        cmocka_unit_test(test_bad_ini),         cmocka_unit_test(test_bad_models),
-        cmocka_unit_test(test_rsmc_scenes_env), cmocka_unit_test(test_bundled_scenes),
+        cmocka_unit_test(test_cornell_bare),
+        cmocka_unit_test(test_cornell_ini),
+        cmocka_unit_test(test_cornell_hide),
+        cmocka_unit_test(test_bare_framing),
+        cmocka_unit_test(test_light_extents),
+        cmocka_unit_test(test_up_z_scale),
+        cmocka_unit_test(test_ply_binary),
+        cmocka_unit_test(test_gltf),
+        cmocka_unit_test(test_degenerate),
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_texture_mips),
+        cmocka_unit_test(test_texture_case_and_missing),
+        cmocka_unit_test(test_bad_ini),
+        cmocka_unit_test(test_bad_models),
+        /* before the shared scenes: assimp's crash on its file writes
+         * through the heap the child inherits until it runs off its end,
+         * a heap the large scenes would have grown */
+        cmocka_unit_test(test_import_crash),
+        cmocka_unit_test(test_rsmc_scenes_env),
+        cmocka_unit_test(test_bundled_scenes),
+        cmocka_unit_test(test_import_same_as_in_process),
+        cmocka_unit_test(test_import_limits),
+        cmocka_unit_test(test_import_answer_checked),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
