@@ -809,14 +809,3 @@ int rs_gltf_check_data(const char *name, const unsigned char *data, size_t len)
     cJSON_Delete(root);
     return rc;
 }
-
-int rs_gltf_check_file(const char *path)
-{
-    size_t len = 0;
-    unsigned char *d = (unsigned char *)rs_read_file_quiet(path, &len);
-    if (!d)
-        return RS_OK;
-    int rc = rs_gltf_check_data(path, d, len);
-    free(d);
-    return rc;
-}

@@ -37,8 +37,4 @@
  * "NAME: cannot load: glTF: key=value: reason". */
 int rs_gltf_check_data(const char *name, const unsigned char *data, size_t len);
 
-/* Reads PATH and checks it; an unreadable file is RS_OK (the importer says
- * what is wrong with it). */
-int rs_gltf_check_file(const char *path);
-
 #endif

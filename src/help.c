@@ -256,6 +256,10 @@ static void print_top(FILE *f)
           "  RSMC_VERBOSE=1           log cache hits and other details to stderr [default: off]\n"
           "  RSMC_VK_VALIDATE=1       vk: validate every device, as --validate [default: off]\n"
           "  RSMC_NULL_DELAY_MS=N     null backend sleeps N ms per pass, for tests [default: 0]\n"
+          "  RSMC_IMPORT_TIMEOUT_S=S  a model is imported in a child process, killed after S seconds\n"
+          "                           [default: 120]\n"
+          "  RSMC_IMPORT_MEMORY_MB=N  memory that child may take, MiB; 0 no limit [default: 3/4 of memory]\n"
+          "  RSMC_IMPORT_INPROCESS=1  import in the rsmc process instead, for a debugger [default: off]\n"
           "\n"
           "exit status: 0 success (diff, ref: within tolerance), 1 diff/ref over tolerance,\n"
           "2 bad input or error (one line on stderr naming the file, key and value).\n",

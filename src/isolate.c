@@ -28,6 +28,15 @@
 #endif
 #endif
 
+int rs_isolate_sanitized(void)
+{
+#ifdef RS_SANITIZED
+    return 1;
+#else
+    return 0;
+#endif
+}
+
 const char *rs_isolate_status_name(rs_isolate_status s)
 {
 #define RS_ISOLATE_NAME_(id, name) [id] = name,
@@ -99,11 +108,17 @@ void __sanitizer_malloc_hook(const volatile void *ptr, size_t size)
 
 /* ---- I/O helpers ----------------------------------------------------------- */
 
-static int read_full(int fd, void *buf, size_t n)
+enum { IO_READ, IO_WRITE, IO_SEND };
+
+/* All N bytes, through EINTR: 0, or -1 (EOF or an error). IO_SEND is
+ * send() without SIGPIPE, for a socket whose child may be gone. */
+static int io_full(int fd, void *buf, size_t n, int op)
 {
     char *p = buf;
     while (n) {
-        ssize_t r = read(fd, p, n);
+        ssize_t r = op == IO_READ    ? read(fd, p, n)
+                    : op == IO_WRITE ? write(fd, p, n)
+                                     : send(fd, p, n, MSG_NOSIGNAL);
         if (r < 0 && errno == EINTR)
             continue;
         if (r <= 0)
@@ -114,35 +129,19 @@ static int read_full(int fd, void *buf, size_t n)
     return 0;
 }
 
-static int write_full(int fd, const void *buf, size_t n)
+static int read_full(int fd, void *buf, size_t n)
 {
-    const char *p = buf;
-    while (n) {
-        ssize_t w = write(fd, p, n);
-        if (w < 0 && errno == EINTR)
-            continue;
-        if (w <= 0)
-            return -1;
-        p += w;
-        n -= (size_t)w;
-    }
-    return 0;
+    return io_full(fd, buf, n, IO_READ);
 }
 
-/* send() without SIGPIPE when the child is gone */
 static int send_full(int fd, const void *buf, size_t n)
 {
-    const char *p = buf;
-    while (n) {
-        ssize_t w = send(fd, p, n, MSG_NOSIGNAL);
-        if (w < 0 && errno == EINTR)
-            continue;
-        if (w <= 0)
-            return -1;
-        p += w;
-        n -= (size_t)w;
-    }
-    return 0;
+    return io_full(fd, (void *)buf, n, IO_SEND);
+}
+
+int rs_isolate_write(int fd, const void *data, size_t n)
+{
+    return io_full(fd, (void *)data, n, IO_WRITE);
 }
 
 static int memory_file(const char *name)
@@ -235,7 +234,7 @@ static void child_main(rs_isolate *iso, int sock)
         if (fstat(iso->answer_fd, &st) != 0)
             _exit(1);
         ans_head a = {ANS_MAGIC, rc, (uint64_t)st.st_size};
-        if (write_full(sock, &a, sizeof a) != 0 || !iso->warm)
+        if (rs_isolate_write(sock, &a, sizeof a) != 0 || !iso->warm)
             _exit(0);
     }
 }

@@ -90,4 +90,12 @@ rs_isolate_status rs_isolate_call(rs_isolate *iso, const void *req, size_t len, 
 
 void rs_isolate_reply_free(rs_isolate_reply *r);
 
+/* 1 in a build with ASan, TSan or MSan (the child's memory limit is then
+ * the allocation hook), else 0. */
+int rs_isolate_sanitized(void);
+
+/* Writes all N bytes of DATA to FD (through EINTR): 0, or -1 with errno.
+ * For the child's function, writing its answer. */
+int rs_isolate_write(int fd, const void *data, size_t n);
+
 #endif

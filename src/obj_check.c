@@ -298,18 +298,14 @@ int rs_obj_check_text(const char *name, const char *text, size_t len)
     return check_text(name, text, len, &c);
 }
 
-int rs_obj_check_file(const char *path)
+int rs_obj_check_model(const char *name, const char *text, size_t len)
 {
-    size_t len = 0;
-    char *text = rs_read_file_quiet(path, &len);
-    if (!text)
-        return RS_OK;
     obj_counts c = {0, 0, 0, 0};
-    int rc = check_text(path, text, len, &c);
-    free(text);
-    if (rc == RS_OK && c.f == 0) {
-        rs_error("%s: no triangles (the file has no f statement)", path);
-        rc = RS_ERR;
+    if (check_text(name, text, len, &c) != RS_OK)
+        return RS_ERR;
+    if (c.f == 0) {
+        rs_error("%s: no triangles (the file has no f statement)", name);
+        return RS_ERR;
     }
-    return rc;
+    return RS_OK;
 }

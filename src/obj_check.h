@@ -26,9 +26,8 @@
  * cut at 80 characters). */
 int rs_obj_check_text(const char *name, const char *text, size_t len);
 
-/* Reads PATH and checks it, and that it has a face: "PATH: no triangles
- * (the file has no f statement)" otherwise. An unreadable file is RS_OK
- * (the importer says what is wrong with it). */
-int rs_obj_check_file(const char *path);
+/* The same, and that the file has a face: "NAME: no triangles (the file
+ * has no f statement)" otherwise. What the model loader runs. */
+int rs_obj_check_model(const char *name, const char *text, size_t len);
 
 #endif

@@ -527,14 +527,3 @@ int rs_ply_check_data(const char *name, const unsigned char *data, size_t len)
     free(p);
     return rc;
 }
-
-int rs_ply_check_file(const char *path)
-{
-    size_t len = 0;
-    unsigned char *d = (unsigned char *)rs_read_file_quiet(path, &len);
-    if (!d)
-        return RS_OK;
-    int rc = rs_ply_check_data(path, d, len);
-    free(d);
-    return rc;
-}

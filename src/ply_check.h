@@ -35,8 +35,4 @@
  * error line "NAME[:LINE]: cannot load: PLY...: reason". */
 int rs_ply_check_data(const char *name, const unsigned char *data, size_t len);
 
-/* Reads PATH and checks it; an unreadable file is RS_OK (the importer says
- * what is wrong with it). */
-int rs_ply_check_file(const char *path);
-
 #endif

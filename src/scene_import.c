@@ -28,14 +28,6 @@
 #include <string.h>
 #include <unistd.h>
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define RS_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define RS_SANITIZED 1
-#endif
-#endif
-
 #define DEFAULT_TIMEOUT_S 120.0
 
 static const char wire_magic[8] = {'r', 's', 'm', 'c', 's', 'c', 'n', '1'};
@@ -113,21 +105,6 @@ static void encode_request(rs_buf *b, const rs_model_opts *o)
 
 /* ---- the child -------------------------------------------------------------- */
 
-static int write_all(int fd, const void *data, size_t n)
-{
-    const char *p = data;
-    while (n) {
-        ssize_t w = write(fd, p, n);
-        if (w < 0 && errno == EINTR)
-            continue;
-        if (w <= 0)
-            return -1;
-        p += w;
-        n -= (size_t)w;
-    }
-    return 0;
-}
-
 int rs_scene_write_answer(int fd, const rs_scene *s)
 {
     wire_head h;
@@ -145,10 +122,10 @@ int rs_scene_write_answer(int fd, const rs_scene *s)
     memcpy(h.center, s->center, sizeof h.center);
     h.radius = s->radius;
     memcpy(h.model_path, s->model_path, sizeof h.model_path);
-    if (write_all(fd, &h, sizeof h) || write_all(fd, s->verts, sizeof *s->verts * s->n_verts) ||
-        write_all(fd, s->indices, sizeof *s->indices * s->n_indices) ||
-        write_all(fd, s->draws, sizeof *s->draws * (size_t)s->n_draws) ||
-        write_all(fd, s->mats, sizeof *s->mats * (size_t)s->n_mats))
+    if (rs_isolate_write(fd, &h, sizeof h) || rs_isolate_write(fd, s->verts, sizeof *s->verts * s->n_verts) ||
+        rs_isolate_write(fd, s->indices, sizeof *s->indices * s->n_indices) ||
+        rs_isolate_write(fd, s->draws, sizeof *s->draws * (size_t)s->n_draws) ||
+        rs_isolate_write(fd, s->mats, sizeof *s->mats * (size_t)s->n_mats))
         return -1;
     for (int i = 0; i < s->n_texs; i++) {
         const rs_texture *t = &s->texs[i];
@@ -160,10 +137,10 @@ int rs_scene_write_answer(int fd, const rs_scene *s)
             wt.w[l] = t->w[l];
             wt.h[l] = t->h[l];
         }
-        if (write_all(fd, &wt, sizeof wt))
+        if (rs_isolate_write(fd, &wt, sizeof wt))
             return -1;
         for (int l = 0; l < t->levels; l++)
-            if (write_all(fd, t->pixels[l], (size_t)t->w[l] * (size_t)t->h[l] * 4))
+            if (rs_isolate_write(fd, t->pixels[l], (size_t)t->w[l] * (size_t)t->h[l] * 4))
                 return -1;
     }
     return 0;
@@ -394,12 +371,10 @@ static char *relay_messages(const char *m, const char *path)
         } else if (strncmp(line, err_tag, sizeof err_tag - 1) == 0) {
             if (!error)
                 error = rs_strdup(line + sizeof err_tag - 1);
-        } else if (line[0]) {
-#ifdef RS_SANITIZED
+        } else if (line[0] && rs_isolate_sanitized()) {
             fprintf(stderr, "%s\n", line);
-#else
+        } else if (line[0]) {
             rs_log("%s: importer: %s", path, line);
-#endif
         }
         free(line);
     }

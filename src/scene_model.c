@@ -1,12 +1,14 @@
 /* scene_model.c — one model file into the scene's flat arrays, via assimp's
- * C API: rs_scene_load_model runs the pre-checks, rs_scene_read_model (in
- * the import child, scene_import.c) the rest. Post-processing: triangulate, join identical vertices, smooth
- * normals where the file has none, pre-transform (flattens the node tree into
- * world space; each mesh keeps its name and gets one node of that name),
- * sort by primitive type and validate (out-of-range indices become an error
- * instead of a crash). Only triangles are kept. Output order is fixed by the
- * file: materials in ascending assimp index, meshes in ascending index within
- * a material, so the same file always gives the same bytes. */
+ * C API. rs_scene_load_model runs the strict pre-checks here, then
+ * rs_scene_import (scene_import.c) runs rs_scene_read_model, the rest of
+ * this file, in the import child. Post-processing: triangulate, join
+ * identical vertices, smooth normals where the file has none, pre-transform
+ * (flattens the node tree into world space; each mesh keeps its name and
+ * gets one node of that name), sort by primitive type and validate
+ * (out-of-range indices become an error instead of a crash). Only
+ * triangles are kept. Output order is fixed by the file: materials in
+ * ascending assimp index, meshes in ascending index within a material, so
+ * the same file always gives the same bytes. */
 #include "mathx.h"
 #include "gltf_check.h"
 #include "obj_check.h"
@@ -572,13 +574,19 @@ int rs_scene_load_model(rs_scene *s, const rs_model_opts *o)
 {
     char ext[16];
     rs_extension(o->path, ext, sizeof ext);
+    int obj = strcmp(ext, "obj") == 0, ply = strcmp(ext, "ply") == 0,
+        gltf = strcmp(ext, "gltf") == 0 || strcmp(ext, "glb") == 0;
+    size_t len = 0;
+    /* an unreadable file is the importer's to name */
+    char *d = obj || ply || gltf ? rs_read_file_quiet(o->path, &len) : NULL;
     int rc = RS_OK;
-    if (strcmp(ext, "obj") == 0)
-        rc = rs_obj_check_file(o->path);
-    else if (strcmp(ext, "ply") == 0)
-        rc = rs_ply_check_file(o->path);
-    else if (strcmp(ext, "gltf") == 0 || strcmp(ext, "glb") == 0)
-        rc = rs_gltf_check_file(o->path);
+    if (d && obj)
+        rc = rs_obj_check_model(o->path, d, len);
+    else if (d && ply)
+        rc = rs_ply_check_data(o->path, (const unsigned char *)d, len);
+    else if (d && gltf)
+        rc = rs_gltf_check_data(o->path, (const unsigned char *)d, len);
+    free(d);
     if (rc != RS_OK) {
         copy_str(s->model_path, sizeof s->model_path, o->path);
         return RS_ERR;

@@ -66,6 +66,19 @@ static unsigned char *file_bytes(const char *path, size_t *len)
     return d;
 }
 
+/* FN passes each of the N files of tests/data/models. */
+static void expect_files_ok(check_fn fn, const char *const *files, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        char *p = rs_path_join(MODELS, files[i]);
+        size_t len;
+        unsigned char *d = file_bytes(p, &len);
+        expect_ok(fn, p, d, len);
+        free(d);
+        free(p);
+    }
+}
+
 /* ---- PLY ------------------------------------------------------------------ */
 
 #define PLY_HEAD                                                                                             \
@@ -87,14 +100,7 @@ static void test_ply_good(void **state)
 {
     (void)state;
     static const char *const files[] = {"tetra_le.ply", "tetra_be.ply", "tetra_ascii.ply"};
-    for (size_t i = 0; i < RS_COUNT(files); i++) {
-        char *p = rs_path_join(MODELS, files[i]);
-        size_t n;
-        unsigned char *d = file_bytes(p, &n);
-        expect_ok(rs_ply_check_data, p, d, n);
-        free(d);
-        free(p);
-    }
+    expect_files_ok(rs_ply_check_data, files, RS_COUNT(files));
     ply_ok(PLY_HEAD PLY_BODY);
     ply_ok(PLY_HEAD "0 0 0\r\n1 0 0\r\n0 1 0\r\n3 0 1 2\r\n"); /* CR LF */
     ply_ok("ply\r\nformat ascii 1.0\r\ncomment x\r\nobj_info y\r\nelement vertex 1\r\nproperty double x\r\n"
@@ -257,14 +263,7 @@ static void test_gltf_good(void **state)
 {
     (void)state;
     static const char *const files[] = {"quad.gltf", "quad_ext.gltf", "quad.glb"};
-    for (size_t i = 0; i < RS_COUNT(files); i++) {
-        char *p = rs_path_join(MODELS, files[i]);
-        size_t n;
-        unsigned char *d = file_bytes(p, &n);
-        expect_ok(rs_gltf_check_data, p, d, n);
-        free(d);
-        free(p);
-    }
+    expect_files_ok(rs_gltf_check_data, files, RS_COUNT(files));
     expect_ok(rs_gltf_check_data, "q.gltf", quad, strlen(quad));
     gltf_ok("\"version\":\"2.0\"", "\"version\":\"1.0\""); /* glTF 1: not ours to check */
     gltf_ok(END, END "  \n");                              /* blanks after the object */

@@ -19,24 +19,41 @@
 
 /* Runs the check on TEXT with stderr captured; returns the rc, the text in
  * *ERR (caller frees). */
+static void capture_stderr_begin(void);
+static char *capture_stderr_end(void);
+
 static int check_captured(const char *text, char **err)
 {
-    fflush(stderr);
-    FILE *tmp = tmpfile();
-    assert_non_null(tmp);
-    int saved = dup(2);
-    dup2(fileno(tmp), 2);
+    capture_stderr_begin();
     rs_error_reset();
     int rc = rs_obj_check_text("m.obj", text, strlen(text));
-    fflush(stderr);
-    dup2(saved, 2);
-    close(saved);
-    long n = ftell(tmp);
-    rewind(tmp);
-    *err = rs_calloc((size_t)n + 1, 1);
-    assert_int_equal(fread(*err, 1, (size_t)n, tmp), (size_t)n);
-    fclose(tmp);
+    *err = capture_stderr_end();
     return rc;
+}
+
+static FILE *capture_tmp;
+static int capture_saved = -1;
+
+static void capture_stderr_begin(void)
+{
+    fflush(stderr);
+    capture_tmp = tmpfile();
+    assert_non_null(capture_tmp);
+    capture_saved = dup(2);
+    dup2(fileno(capture_tmp), 2);
+}
+
+static char *capture_stderr_end(void)
+{
+    fflush(stderr);
+    dup2(capture_saved, 2);
+    close(capture_saved);
+    long n = ftell(capture_tmp);
+    rewind(capture_tmp);
+    char *s = rs_calloc((size_t)n + 1, 1);
+    assert_int_equal(fread(s, 1, (size_t)n, capture_tmp), (size_t)n);
+    fclose(capture_tmp);
+    return s;
 }
 
 static void test_good(void **state)
@@ -101,6 +118,11 @@ static void test_bad(void **state)
         {QUAD "l 1\n", "m.obj:5: cannot load: l 1: line with 1 vertices, want 2 or more"},
         {QUAD "p\n", "point with 0 vertices, want 1 or more"},
         {"v 0 0 0\r\nv 1 0\r\n", "m.obj:2: cannot load: v 1 0: want"}, /* CR LF: no CR in the message */
+        {"v 0 0 0\nvv 1 2 3\n", "m.obj:2: cannot load: vv 1 2 3: unknown statement 'vv'"},
+        {"v 0 0 0\nKd 1 1 1\n", "unknown statement 'Kd'"}, /* an MTL line */
+        {QUAD "usemtl\n", "m.obj:5: cannot load: usemtl: no name"},
+        {QUAD "mtllib   # only a comment\n", "m.obj:5: cannot load: mtllib   # only a comment: no name"},
+        {"v 0 0 0\nv 1 0\x1b 0\n", "m.obj:2: cannot load: control byte 0x1b (an OBJ file is text)"},
     };
     for (size_t i = 0; i < RS_COUNT(bad); i++) {
         char *err = NULL;
@@ -113,6 +135,33 @@ static void test_bad(void **state)
         assert_null(strchr(err, '\r'));
         free(err);
     }
+}
+
+/* A NUL byte (strlen would stop at it) and a file without faces, which the
+ * model loader's check refuses. */
+static void test_nul_and_no_face(void **state)
+{
+    (void)state;
+    static const char nul[] = "v 0 0 0\n# a NUL \0 in a comment\nf 1 1 1\n";
+    fflush(stderr);
+    capture_stderr_begin();
+    rs_error_reset();
+    assert_int_equal(rs_obj_check_text("m.obj", nul, sizeof nul - 1), RS_ERR);
+    char *err = capture_stderr_end();
+    assert_non_null(strstr(err, "m.obj:2: cannot load: control byte 0x00 (an OBJ file is text)"));
+    free(err);
+    static const char *const faceless[] = {"", "# only a comment\n", QUAD "l 1 2\np 3\n"};
+    for (size_t i = 0; i < RS_COUNT(faceless); i++) {
+        capture_stderr_begin();
+        rs_error_reset();
+        assert_int_equal(rs_obj_check_model("m.obj", faceless[i], strlen(faceless[i])), RS_ERR);
+        err = capture_stderr_end();
+        assert_string_equal(err, "rsmc: m.obj: no triangles (the file has no f statement)\n");
+        free(err);
+        /* the text itself is fine */
+        assert_int_equal(rs_obj_check_text("m.obj", faceless[i], strlen(faceless[i])), RS_OK);
+    }
+    assert_int_equal(rs_obj_check_model("m.obj", QUAD "f 1 2 3\n", strlen(QUAD "f 1 2 3\n")), RS_OK);
 }
 
 /* A long statement is cut in the message, which stays one short line. */
@@ -138,6 +187,7 @@ int main(void)
         cmocka_unit_test(test_good),
         cmocka_unit_test(test_bad),
         cmocka_unit_test(test_long_statement),
+        cmocka_unit_test(test_nul_and_no_face),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -701,14 +701,27 @@ typedef struct bad_case {
     const char *want; /* substring of the one message line */
 } bad_case;
 
-/* Loads PATH, wants RS_ERR and exactly one error line containing WANT and
- * NAME (the file the message is about; NULL: PATH itself). */
-static void expect_error_in(const char *path, const char *name, int line, const char *want)
+/* rs_scene_import alone: no pre-check (frees what it made on error, as
+ * rs_scene_load does). */
+static int import_only(const char *path, rs_scene *s)
+{
+    memset(s, 0, sizeof *s);
+    rs_model_opts o = {.path = path, .scale = 1.0f};
+    int rc = rs_scene_import(s, &o);
+    if (rc != RS_OK)
+        rs_scene_free(s);
+    return rc;
+}
+
+/* Loads PATH with LOAD, wants RS_ERR and exactly one error line containing
+ * WANT and NAME (the file the message is about; NULL: PATH itself). */
+static void expect_error_by(int (*load)(const char *, rs_scene *), const char *path, const char *name,
+                            int line, const char *want)
 {
     rs_scene s;
     memset(&s, 0x5a, sizeof s);
     capture_begin();
-    int rc = rs_scene_load(path, &s);
+    int rc = load(path, &s);
     char *err = capture_end();
     if (rc != RS_ERR || count_lines(err) != 1 || !strstr(err, want))
         print_message("# %s: rc %d, stderr: %s", path, rc, err);
@@ -725,6 +738,11 @@ static void expect_error_in(const char *path, const char *name, int line, const 
     assert_null(s.verts); /* freed and cleared */
     assert_null(s.indices);
     free(err);
+}
+
+static void expect_error_in(const char *path, const char *name, int line, const char *want)
+{
+    expect_error_by(rs_scene_load, path, name, line, want);
 }
 
 static void expect_error(const char *path, int line, const char *want)
@@ -886,20 +904,12 @@ static void assert_same_scene(const rs_scene *a, const rs_scene *b)
             assert_memory_equal(x->pixels[l], y->pixels[l], (size_t)x->w[l] * x->h[l] * 4);
         }
     }
-    float box[16], box2[16];
-    memcpy(box, a->bmin, 12);
-    memcpy(box + 3, a->bmax, 12);
-    memcpy(box + 6, a->center, 12);
-    memcpy(box + 9, a->eye, 12);
-    memcpy(box + 12, a->target, 12);
-    box[15] = a->radius;
-    memcpy(box2, b->bmin, 12);
-    memcpy(box2 + 3, b->bmax, 12);
-    memcpy(box2 + 6, b->center, 12);
-    memcpy(box2 + 9, b->eye, 12);
-    memcpy(box2 + 12, b->target, 12);
-    box2[15] = b->radius;
-    assert_memory_equal(box, box2, sizeof box);
+    assert_memory_equal(a->bmin, b->bmin, sizeof a->bmin);
+    assert_memory_equal(a->bmax, b->bmax, sizeof a->bmax);
+    assert_memory_equal(a->center, b->center, sizeof a->center);
+    assert_memory_equal(&a->radius, &b->radius, sizeof a->radius);
+    assert_memory_equal(a->eye, b->eye, sizeof a->eye); /* framed from the bounds */
+    assert_memory_equal(a->target, b->target, sizeof a->target);
 }
 
 /* A 2 x 2 textured OBJ in the temporary folder (a PPM texture, so stb and
@@ -958,26 +968,6 @@ static void test_import_same_as_in_process(void **state)
     free(obj);
 }
 
-/* Loads PATH with rs_scene_import alone (no pre-check), wants RS_ERR and
- * one line holding WANT. */
-static void expect_import_error(const char *path, const char *want)
-{
-    rs_scene s;
-    memset(&s, 0, sizeof s);
-    rs_model_opts o = {.path = path, .scale = 1.0f};
-    capture_begin();
-    int rc = rs_scene_import(&s, &o);
-    char *err = capture_end();
-    if (rc != RS_ERR || count_lines(err) != 1 || !strstr(err, want))
-        print_message("# %s: rc %d, stderr: %s", path, rc, err);
-    assert_int_equal(rc, RS_ERR);
-    assert_int_equal(count_lines(err), 1);
-    assert_int_equal(rs_error_count(), 1);
-    assert_non_null(strstr(err, want));
-    rs_scene_free(&s);
-    free(err);
-}
-
 /* The PLY that crashed assimp (issue 23): the pre-check refuses its header;
  * past the pre-check, assimp crashes in the child and the load is one
  * line. Then the same through a warm child, which is replaced. */
@@ -985,12 +975,12 @@ static void test_import_crash(void **state)
 {
     (void)state;
     expect_error(MODELS "/assimp-crash.ply", 1, "cannot load: PLY header: first line 'plY', want 'ply'");
-    expect_import_error(MODELS "/assimp-crash.ply",
-                        "assimp-crash.ply: cannot load: the importer crashed (signal 11)");
+    expect_error_by(import_only, MODELS "/assimp-crash.ply", NULL, 0,
+                    "assimp-crash.ply: cannot load: the importer crashed (signal 11)");
     rs_scene_import_keep_warm(1);
     rs_scene a, b;
     assert_int_equal(rs_scene_load(MODELS "/tetra_le.ply", &a), RS_OK);
-    expect_import_error(MODELS "/assimp-crash.ply", "the importer crashed (signal 11)");
+    expect_error_by(import_only, MODELS "/assimp-crash.ply", NULL, 0, "the importer crashed (signal 11)");
     assert_int_equal(rs_scene_load(MODELS "/tetra_le.ply", &b), RS_OK);
     assert_same_scene(&a, &b);
     rs_scene_free(&a);

@@ -122,7 +122,7 @@ bad run_backend 'backend dx12' r run64 --backend dx12 "$CORNELL" -o r
 sed 's/^path = .*/path = missing.obj/' "$CORNELL" >s_missing.ini
 bad run_model_missing 'missing\.obj: cannot load' r slow_unwind run64 --backend gl s_missing.ini -o r
 bad run_obj_truncated 'truncated\.obj:4: cannot load: f 1 2 3: vertex index 3, only 2 so far$' r slow_unwind run64 --backend gl "$M/truncated.obj" -o r
-bad run_obj_empty 'empty\.obj: cannot load' r slow_unwind run64 --backend gl "$M/empty.obj" -o r
+bad run_obj_empty 'empty\.obj: no triangles \(the file has no f statement\)$' r slow_unwind run64 --backend gl "$M/empty.obj" -o r
 bad run_ply_binary_truncated 'truncated\.ply: cannot load: binary PLY: truncated' r slow_unwind run64 --backend gl "$M/truncated.ply" -o r
 head -c 120 "$M/tetra_le.ply" >header_cut.ply
 bad run_ply_no_end_header 'header_cut\.ply: cannot load: PLY header: no end_header line' r slow_unwind run64 --backend gl header_cut.ply -o r
@@ -132,11 +132,11 @@ bad run_ply_ascii_junk "junk_ascii\\.ply:11: cannot load: PLY: '1 0 zz': vertex 
 printf "${ply_head}0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n" >index_ascii.ply
 bad run_ply_ascii_bad_index 'index_ascii\.ply:13: cannot load: PLY: face 0: vertex index 7, want 0\.\.2$' r slow_unwind run64 --backend gl index_ascii.ply -o r
 printf "${ply_head}0 0 0\n1 0 0\n" >trunc_ascii.ply
-bad run_ply_ascii_truncated 'trunc_ascii\.ply: ' r slow_unwind run64 --backend gl trunc_ascii.ply -o r
+bad run_ply_ascii_truncated 'trunc_ascii\.ply: cannot load: PLY: truncated: the file ends before vertex 2 of 3$' r slow_unwind run64 --backend gl trunc_ascii.ply -o r
 head -c 600 "$M/quad.gltf" >cut.gltf
-bad run_gltf_truncated 'cut\.gltf: cannot load' r slow_unwind run64 --backend gl cut.gltf -o r
+bad run_gltf_truncated 'cut\.gltf: cannot load: glTF: not valid JSON \(at byte [0-9]+ of 600\)$' r slow_unwind run64 --backend gl cut.gltf -o r
 sed 's/"byteLength": *[0-9]*/"byteLength": 999999/' "$M/quad.gltf" >len.gltf
-bad run_gltf_bad_length 'len\.gltf: ' r slow_unwind run64 --backend gl len.gltf -o r
+bad run_gltf_bad_length 'len\.gltf: cannot load: glTF: buffers\[0\]\.byteLength=999999: the data URI holds 60 bytes$' r slow_unwind run64 --backend gl len.gltf -o r
 bad run_no_triangles 'lines\.obj: no triangles' r slow_unwind run64 --backend gl "$M/lines.obj" -o r
 printf 'v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 4 4 1\n' >degenerate_only.obj
 bad run_degenerate_only 'degenerate_only\.obj: no triangles \(all 2 degenerate\)' r slow_unwind run64 --backend gl degenerate_only.obj -o r
