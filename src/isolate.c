@@ -86,15 +86,31 @@ void __sanitizer_malloc_hook(const volatile void *ptr, size_t size);
 size_t __sanitizer_get_current_allocated_bytes(void);
 void __sanitizer_set_death_callback(void (*callback)(void));
 
+static int g_child;         /* this process is an isolate's child */
 static size_t g_heap_limit; /* live heap bytes the child may reach; 0: no limit */
 
-/* Runs after each allocation, in every process; acts only in a child with
- * a limit. The allocator's statistics cost a lock, so they are read for
+/* Runs after each allocation, in every process; acts only in a child.
+ *
+ * The sanitizers map every large allocation afresh (and unmap it when it
+ * is freed), so each one is page-faulted in 4 KiB at a time: assimp's OBJ
+ * reader takes a 16 MiB buffer per file and fills it twice, 4096 faults
+ * that made an ASan child spend 10 to 60 ms on an OBJ of 18 bytes
+ * (fuzz_model). Huge pages (transparent huge pages are on request, madvise,
+ * here) take 8.
+ *
+ * The limit: the allocator's statistics cost a lock, so they are read for
  * every large allocation and every 256th small one. */
 void __sanitizer_malloc_hook(const volatile void *ptr, size_t size)
 {
     static unsigned small;
-    (void)ptr;
+    if (!g_child)
+        return;
+    if (size >= (2u << 20)) {
+        uintptr_t page = (uintptr_t)sysconf(_SC_PAGESIZE), b = ((uintptr_t)ptr + page - 1) & ~(page - 1),
+                  e = ((uintptr_t)ptr + size) & ~(page - 1);
+        if (e > b)
+            madvise((void *)b, e - b, MADV_HUGEPAGE);
+    }
     if (!g_heap_limit || (size < (1u << 20) && (++small & 255u)))
         return;
     if (__sanitizer_get_current_allocated_bytes() > g_heap_limit) {
@@ -152,6 +168,7 @@ static int memory_file(const char *name)
     return fd;
 }
 
+#ifndef RS_SANITIZED
 static uint64_t address_space_now(void)
 {
     FILE *f = fopen("/proc/self/statm", "r");
@@ -163,6 +180,7 @@ static uint64_t address_space_now(void)
     }
     return (uint64_t)pages * (uint64_t)sysconf(_SC_PAGESIZE);
 }
+#endif
 
 /* ---- the child ---------------------------------------------------------------- */
 
@@ -194,6 +212,7 @@ static void child_setup(rs_isolate *iso, pid_t parent)
 #endif
     }
 #ifdef RS_SANITIZED
+    g_child = 1;
     /* a sanitizer report here ends the child, not the parent's run:
      * no callback of the parent's (libFuzzer saves a "crash-" artifact) */
     __sanitizer_set_death_callback(NULL);
