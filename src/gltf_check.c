@@ -282,8 +282,12 @@ static int check_buffer(gl *g, int i)
     else if ((unsigned long long)st.st_size < want)
         rc =
             fail(g, "%s.byteLength=%llu: %s holds %lld bytes", where, want, shown_uri, (long long)st.st_size);
-    else if (st.st_size <= (off_t)READ_MAX)
-        g->data[i] = g->owned[i] = (unsigned char *)rs_read_file_quiet(path, NULL);
+    else if (st.st_size <= (off_t)READ_MAX) {
+        size_t got = 0;
+        g->owned[i] = (unsigned char *)rs_read_file_quiet(path, &got);
+        if (g->owned[i] && got >= want) /* the size read, not the size seen */
+            g->data[i] = g->owned[i];
+    }
     free(path);
     free(rel);
     return rc;
@@ -755,6 +759,8 @@ static int split_glb(gl *g, const unsigned char *d, size_t len, const unsigned c
         return fail(g, ".glb: version %u, want 2", version);
     if (total > len)
         return fail(g, ".glb: truncated: the header says %u bytes, the file has %zu", total, len);
+    if (total < 20)
+        return fail(g, ".glb: the header says %u bytes, less than the header and a chunk head", total);
     if (jtype != 0x4E4F534Au || jlen > total - 20)
         return fail(g, ".glb: the first chunk is not JSON inside the file (type 0x%08x, %u bytes)", jtype,
                     jlen);

@@ -388,6 +388,12 @@ static void test_glb(void **state)
     expect_bad(rs_gltf_check_data, "q.glb", d, 10,
                "q.glb: cannot load: glTF: .glb: truncated header (10 bytes)");
     expect_bad(rs_gltf_check_data, "q.glb", d, n - 1, ".glb: truncated: the header says");
+    /* a length in the header below the 20 bytes of header and chunk head
+     * (found by fuzz_model: the chunk arithmetic then underflowed) */
+    memcpy(e, d, n);
+    e[8] = 12;
+    e[9] = e[10] = e[11] = 0;
+    expect_bad(rs_gltf_check_data, "q.glb", e, n, ".glb: the header says 12 bytes, less than the header");
     memcpy(e, d, n);
     e[4] = 1;
     expect_bad(rs_gltf_check_data, "q.glb", e, n, ".glb: version 1, want 2");
