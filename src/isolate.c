@@ -220,8 +220,8 @@ static void child_setup(rs_isolate *iso, pid_t parent)
 #if !defined(RS_SANITIZED) && defined(M_TRIM_THRESHOLD) && defined(M_MMAP_THRESHOLD)
     /* a warm child keeps what it freed for the next call: glibc would hand
      * the heap top back and fault it in again each time (assimp's readers
-     * take a fresh 1 MiB buffer per file: 3.5 times the time of a small
-     * PLY's load, measured) */
+     * take a fresh buffer per file, 1 MiB for a PLY, 16 MiB for an OBJ:
+     * that made a small PLY's load 3.5 times as long, measured) */
     mallopt(M_TRIM_THRESHOLD, 256 << 20);
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
 #endif

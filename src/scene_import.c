@@ -150,6 +150,8 @@ int rs_scene_write_answer(int fd, const rs_scene *s)
 static int child_load(const void *req, size_t len, int out_fd, void *ctx)
 {
     (void)ctx;
+    /* an rs_log line ("rsmc: ...") would read as the child's error line */
+    unsetenv("RSMC_VERBOSE");
     reader r = {req, len};
     uint32_t up_z = 0, scale_bits = 0, n_hide = 0;
     char *path = NULL, *cwd = NULL, **hide = NULL;

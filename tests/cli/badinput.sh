@@ -8,8 +8,10 @@ source "$(dirname "$0")/../lib.sh"
 # Under `make asan`: assimp and libstdc++ have no frame pointers, so with the
 # fast unwinder the leaks assimp makes when it throws on a bad model show
 # only operator new, and tests/lsan.supp's Assimp::BaseImporter::ReadFile
-# entry cannot match them. The model cases (they fail before any device is
-# made) run with the slow unwinder; not the renders: the slow unwinder
+# entry cannot match them. assimp now runs in the import child, which ends
+# with _exit and so never runs the leak check; the model cases (they fail
+# before any device is made) still run with the slow unwinder, for a run
+# with RSMC_IMPORT_INPROCESS=1; not the renders: the slow unwinder
 # deadlocks in libgcc when llvmpipe's JIT registers its EH frames.
 slow_unwind() {
     if [ -n "${RSMC_ASAN:-}" ]; then

@@ -6,7 +6,11 @@
  * whose crash, hang or runaway allocation is an error line, not a finding:
  * what this target hunts is a crash of the process that stays. (Coverage
  * inside the child does not reach libFuzzer; RSMC_IMPORT_INPROCESS=1 puts
- * the import back in this process, to fuzz our conversion code.) */
+ * the import back in this process, to fuzz our conversion code: then with
+ * ASAN_OPTIONS=fast_unwind_on_malloc=0, as assimp and libstdc++ have no
+ * frame pointers and tests/lsan.supp's assimp entry must see the whole
+ * stack of what assimp leaks on a bad file. The child never runs the leak
+ * check: it ends with _exit.) */
 #include "fuzz_common.h"
 #include "scene.h"
 
