@@ -24,9 +24,12 @@ typedef struct obj_line {
     int len[MAX_TOKENS];
 } obj_line;
 
-/* Counts of v, vt, vn, f so far. */
+/* Counts of v, vt, vn, f so far; statements of no OBJ keyword (skipped
+ * with one warning: the first one's line and word). */
 typedef struct obj_counts {
     long v, vt, vn, f;
+    long unknown, unknown_line;
+    char unknown_word[32];
 } obj_counts;
 
 static int is_blank(char c)
@@ -211,7 +214,9 @@ static int check_element(const obj_line *l, long min, const char *kind, const ob
 
 /* The statements of the OBJ format besides those checked one by one
  * (grouping, smoothing, the free-form geometry assimp skips): they pass
- * unread. Any other word is not OBJ. */
+ * unread. Any other word is not OBJ, but exporters write such lines and
+ * assimp skips them (it runs in a child process, rs_isolate): they are
+ * skipped with one warning per file, not refused. */
 static const char *const other_keywords[] = {
     "o",        "g",          "s",         "mg",    "vp",     "cstype", "deg",   "bmat",
     "step",     "curv",       "curv2",     "surf",  "parm",   "trim",   "hole",  "scrv",
@@ -264,7 +269,13 @@ static int check_statement(const obj_line *l, obj_counts *c)
     for (size_t i = 0; i < RS_COUNT(other_keywords); i++)
         if (token_is(l, 0, other_keywords[i]))
             return RS_OK;
-    return fail(l, "unknown statement '%.*s'", l->len[0] < TOKEN_MAX ? l->len[0] : TOKEN_MAX, l->tok[0]);
+    if (c->unknown++ == 0) {
+        int n = l->len[0] < (int)sizeof c->unknown_word - 1 ? l->len[0] : (int)sizeof c->unknown_word - 1;
+        memcpy(c->unknown_word, l->tok[0], (size_t)n);
+        c->unknown_word[n] = '\0';
+        c->unknown_line = l->line;
+    }
+    return RS_OK;
 }
 
 static int check_text(const char *name, const char *text, size_t len, obj_counts *c)
@@ -289,18 +300,21 @@ static int check_text(const char *name, const char *text, size_t len, obj_counts
             return RS_ERR;
         p = nl ? nl + 1 : end;
     }
+    if (c->unknown)
+        rs_warn("%s:%ld: %ld statement%s of no OBJ keyword skipped (the first: '%s')", name, c->unknown_line,
+                c->unknown, c->unknown == 1 ? "" : "s", c->unknown_word);
     return RS_OK;
 }
 
 int rs_obj_check_text(const char *name, const char *text, size_t len)
 {
-    obj_counts c = {0, 0, 0, 0};
+    obj_counts c = {0};
     return check_text(name, text, len, &c);
 }
 
 int rs_obj_check_model(const char *name, const char *text, size_t len)
 {
-    obj_counts c = {0, 0, 0, 0};
+    obj_counts c = {0};
     if (check_text(name, text, len, &c) != RS_OK)
         return RS_ERR;
     if (c.f == 0) {

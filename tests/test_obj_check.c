@@ -118,8 +118,6 @@ static void test_bad(void **state)
         {QUAD "l 1\n", "m.obj:5: cannot load: l 1: line with 1 vertices, want 2 or more"},
         {QUAD "p\n", "point with 0 vertices, want 1 or more"},
         {"v 0 0 0\r\nv 1 0\r\n", "m.obj:2: cannot load: v 1 0: want"}, /* CR LF: no CR in the message */
-        {"v 0 0 0\nvv 1 2 3\n", "m.obj:2: cannot load: vv 1 2 3: unknown statement 'vv'"},
-        {"v 0 0 0\nKd 1 1 1\n", "unknown statement 'Kd'"}, /* an MTL line */
         {QUAD "usemtl\n", "m.obj:5: cannot load: usemtl: no name"},
         {QUAD "mtllib   # only a comment\n", "m.obj:5: cannot load: mtllib   # only a comment: no name"},
         {"v 0 0 0\nv 1 0\x1b 0\n", "m.obj:2: cannot load: control byte 0x1b (an OBJ file is text)"},
@@ -135,6 +133,21 @@ static void test_bad(void **state)
         assert_null(strchr(err, '\r'));
         free(err);
     }
+}
+
+/* A statement of no OBJ keyword (an exporter's own line, an MTL line) is
+ * skipped as assimp skips it, with one warning naming the first one. */
+static void test_unknown_statement(void **state)
+{
+    (void)state;
+    char *err = NULL;
+    assert_int_equal(check_captured("v 0 0 0\nvv 1 2 3\nKd 1 1 1\nv 1 0 0\n", &err), RS_OK);
+    assert_non_null(strstr(err, "m.obj:2: 2 statements of no OBJ keyword skipped (the first: 'vv')"));
+    assert_int_equal(strchr(err, '\n') - err + 1, (long)strlen(err)); /* one line */
+    free(err);
+    assert_int_equal(check_captured("v 0 0 0\n#MRGB ff\n", &err), RS_OK);
+    assert_string_equal(err, ""); /* a comment is no statement */
+    free(err);
 }
 
 /* A NUL byte (strlen would stop at it) and a file without faces, which the
@@ -186,6 +199,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_good),
         cmocka_unit_test(test_bad),
+        cmocka_unit_test(test_unknown_statement),
         cmocka_unit_test(test_long_statement),
         cmocka_unit_test(test_nul_and_no_face),
     };
