@@ -1001,10 +1001,12 @@ static void test_import_limits(void **state)
     with_env(
         "RSMC_IMPORT_TIMEOUT_S", "0.000001", CORNELL_OBJ,
         "CornellBox-Original.obj: cannot load: the importer timed out after 1e-06 s (RSMC_IMPORT_TIMEOUT_S)");
-    /* 1 MiB: assimp's OBJ reader alone takes a 16 MiB buffer */
-    with_env("RSMC_IMPORT_MEMORY_MB", "1", CORNELL_OBJ,
-             "CornellBox-Original.obj: cannot load: the importer ran out of memory (limit 1 MiB, "
-             "RSMC_IMPORT_MEMORY_MB)");
+    /* The memory limit (RLIMIT_AS: the address space at the fork plus the
+     * allowance) is checked in a fresh process, tests/cli/models.sh: here
+     * the child inherits this test process's freed heap, where assimp's
+     * 16 MiB OBJ buffer may fit without new address space, so whether 1 MiB
+     * is exceeded depends on what the earlier tests allocated (it passed in
+     * one clone and failed in another). */
     setenv("RSMC_IMPORT_TIMEOUT_S", "abc", 1);
     expect_error_in(CORNELL_OBJ, "RSMC_IMPORT_TIMEOUT_S", 0, "RSMC_IMPORT_TIMEOUT_S=abc: want seconds in");
     unsetenv("RSMC_IMPORT_TIMEOUT_S");
